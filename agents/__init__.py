@@ -1,4 +1,8 @@
-"""minjerk-bench controllers: analytic baselines, PPO and the evaluation path."""
+"""minjerk-bench controllers: analytic baselines, PPO and the evaluation path.
+
+``agents.make(name, env)`` builds any agent of the suite; every agent has stable-baselines3's
+``predict(observation, state=None, episode_start=None, deterministic=True)``.
+"""
 
 from agents.controllers import (
     discrete_min_derivative_plan,
@@ -9,12 +13,17 @@ from agents.controllers import (
     replanning_gains,
     replanning_jerk,
 )
+from agents.registry import AGENT_NAMES, Agent, agents_for, make
 
 __all__ = [
+    "AGENT_NAMES",
+    "Agent",
+    "agents_for",
     "discrete_min_derivative_plan",
     "discrete_min_jerk_plan",
     "hoff_arbib_jerk",
     "hoff_arbib_system",
+    "make",
     "replanning_control",
     "replanning_gains",
     "replanning_jerk",

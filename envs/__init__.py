@@ -16,8 +16,13 @@ from envs.analytic import (
     peak_to_mean_speed_ratio,
     quintic_to_rest,
 )
+from envs.registration import ENV_IDS, POINT_ENV_IDS, register_suite
+
+register_suite()
 
 __all__ = [
+    "ENV_IDS",
+    "POINT_ENV_IDS",
     "QuinticPlan",
     "cost_constant",
     "discrete_min_derivative_cost",

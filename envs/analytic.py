@@ -33,6 +33,7 @@ __all__ = [
     "derivative_name",
     "discrete_min_derivative_cost",
     "discrete_min_jerk_cost",
+    "discrete_transfer_cost",
     "min_derivative",
     "min_derivative_cost",
     "min_derivative_shape",
@@ -171,6 +172,7 @@ def peak_to_mean_speed_ratio(order: int, exact: bool = False) -> float | Fractio
     return ratio if exact else float(ratio)
 
 
+@cache
 def cost_constant(order: int) -> int:
     """C_n = (2n-1)! (2n-2)! / ((n-1)!)^2, so that J_n = C_n A^2 / D^(2n-1).
 
@@ -192,7 +194,12 @@ def min_derivative_cost(order: int, amplitude, duration) -> np.ndarray:
     if np.any(amplitude < 0):
         raise ValueError(f"amplitude must be >= 0, got {amplitude!r}")
     duration = _checks.positive_array("duration", duration)
-    return cost_constant(n) * amplitude**2 / duration ** (2 * n - 1)
+    return _min_derivative_cost(n, amplitude, duration)
+
+
+def _min_derivative_cost(order: int, amplitude, duration):
+    """:func:`min_derivative_cost` without the argument checks (for validated hot paths)."""
+    return cost_constant(order) * amplitude**2 / duration ** (2 * order - 1)
 
 
 def min_jerk_cost(amplitude, duration) -> np.ndarray:
@@ -273,6 +280,32 @@ def discrete_min_derivative_cost(order: int, amplitude, duration, steps: int) ->
     unit[0] = 1.0
     factor = float(unit @ np.linalg.solve(gramian, unit)) / cost_constant(n)
     return base * factor
+
+
+def discrete_transfer_cost(
+    order: int, initial_state, final_state, step: float, steps: int
+) -> np.ndarray:
+    """Least sum of u_k^2 h that moves the chain from ``initial_state`` to ``final_state``.
+
+    States have shape (n, *batch) (derivatives 0..n-1, SI units); N = ``steps`` >= n inputs
+    held over steps of h seconds. J = d^T (G G^T / h)^-1 d with d = z_N - Phi^N z_0. Every
+    stepped trajectory between these states costs at least this much; with rest-to-rest end
+    states it is :func:`discrete_min_derivative_cost`.
+    """
+    n = _checks.order(order)
+    count = _checks.integer("steps", steps, n)
+    h = _checks.positive("step", step)
+    z0 = _checks.finite_array("initial_state", initial_state)
+    z1 = _checks.finite_array("final_state", final_state)
+    _checks.same_shape("initial_state", z0, "final_state", z1)
+    if z0.ndim == 0 or z0.shape[0] != n:
+        raise ValueError(f"initial_state must have shape ({n}, ...) for order {n}, got {z0.shape}")
+    phi, _ = chain_integrator(n, h)
+    gap = z1 - np.tensordot(np.linalg.matrix_power(phi, count), z0, axes=(1, 0))
+    reach = reachability_matrix(n, h, count)
+    gramian = reach @ reach.T / h
+    solved = np.linalg.solve(gramian, gap.reshape(n, -1)).reshape(gap.shape)
+    return np.sum(gap * solved, axis=0)
 
 
 def discrete_min_jerk_cost(amplitude, duration, steps: int) -> np.ndarray:

@@ -1,0 +1,834 @@
+"""Point-mass reaching: a chain of integrators in 1-3 D, scored by the cost of its n-th derivative.
+
+The single environment :class:`PointReachEnv` and the vector environment
+:class:`envs.point_reach_vector.PointReachVectorEnv` share one batched core,
+:class:`PointReachBatch`, so a seed gives the same episodes in both.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from envs import _checks
+from envs.analytic import chain_integrator, derivative_name, min_derivative_shape
+from envs.metrics import movement_metrics
+from envs.reaching import (
+    POSITION_TOLERANCE,
+    SPEED_TOLERANCE,
+    RewardWeights,
+    cost_normaliser,
+    draw_uniforms,
+    perpendicular_directions,
+    reward_term_names,
+    terminal_scale,
+    unit_directions,
+)
+
+#: Default amplitude range (m) of a reach.
+AMPLITUDE_RANGE = (0.05, 0.30)
+#: Default range (m) of each coordinate of the start position.
+START_RANGE = (-0.10, 0.10)
+#: Default movement duration (s).
+DURATION = 0.5
+#: Default control step (s): the action is held constant over it.
+CONTROL_STEP = 0.01
+#: The most control steps an episode may have (the registered ``max_episode_steps``).
+MAX_STEPS = 1000
+#: Mass (kg) of the point that a perturbation force pushes.
+POINT_MASS = 1.0
+
+
+def peak_normalised_input(order: int) -> float:
+    """max over s of |P_n^(n)(s)|: peak optimal input in units A/D^n (60 for jerk)."""
+    s = np.linspace(0.0, 1.0, 2001)
+    return float(np.abs(min_derivative_shape(order, s)[order]).max())
+
+
+@dataclass(frozen=True)
+class PointReachConfig:
+    """Validated constructor arguments of the point-mass task (see :class:`PointReachEnv`)."""
+
+    dim: int = 2
+    cost_order: int = 3
+    amplitude_range: tuple[float, float] = AMPLITUDE_RANGE
+    start_range: tuple[float, float] = START_RANGE
+    duration_range: tuple[float, float] = (DURATION, DURATION)
+    control_step: float = CONTROL_STEP
+    action_scale: float = 2.0
+    weights: RewardWeights = field(default_factory=RewardWeights)
+    target_jump: bool = False
+    jump_window: tuple[float, float] = (0.1, 0.4)
+    jump_angle_range_deg: tuple[float, float] = (30.0, 90.0)
+    perturbation: bool = False
+    perturbation_force: float = 1.0
+    perturbation_window: tuple[float, float] = (0.1, 0.5)
+    perturbation_ramp: float = 0.02
+    perturbation_hold: float = 0.03
+
+    def __post_init__(self) -> None:
+        _checks.integer("dim", self.dim, 1, 3)
+        _checks.order(self.cost_order, "cost_order")
+        lo, hi = _checks.interval("amplitude_range", self.amplitude_range, 0.0)
+        if lo <= 0:
+            raise ValueError(f"amplitude_range must have min > 0, got {self.amplitude_range!r}")
+        _checks.interval("start_range", self.start_range)
+        dlo, dhi = _checks.interval("duration_range", self.duration_range, 0.0)
+        h = _checks.positive("control_step", self.control_step)
+        if dlo <= 0:
+            raise ValueError(f"duration_range must have min > 0, got {self.duration_range!r}")
+        self.steps_for(dlo, "duration_range")
+        self.steps_for(dhi, "duration_range")
+        _checks.positive("action_scale", self.action_scale)
+        if not isinstance(self.weights, RewardWeights):
+            raise ValueError(f"weights must be a RewardWeights, got {self.weights!r}")
+        if self.target_jump:
+            if self.dim < 2:
+                raise ValueError("target_jump needs dim 2 or 3 (the target jumps sideways)")
+            _checks.interval("jump_window", self.jump_window, 0.0, 1.0)
+            _checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
+        if self.perturbation:
+            if self.cost_order != 3:
+                raise ValueError("perturbation needs cost_order 3 (a force pulse has finite jerk)")
+            _checks.positive("perturbation_force", self.perturbation_force)
+            _checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
+            ramp = _checks.positive("perturbation_ramp", self.perturbation_ramp)
+            hold = _checks.nonnegative("perturbation_hold", self.perturbation_hold)
+            for name, value in (("perturbation_ramp", ramp), ("perturbation_hold", hold)):
+                if abs(value / h - round(value / h)) > 1e-9:
+                    raise ValueError(f"{name} must be a whole number of control steps ({h} s)")
+            if self.perturbation_window[1] * dhi + 2 * ramp + hold > dhi + 1e-12:
+                raise ValueError("perturbation_window ends too late: the pulse must end within D")
+
+    def steps_for(self, duration: float, name: str = "duration") -> int:
+        """Number of control steps of a movement of ``duration`` s (a whole number >= order)."""
+        count = duration / self.control_step
+        steps = round(count)
+        if abs(count - steps) > 1e-9 * max(1.0, count):
+            raise ValueError(
+                f"{name} must be a whole number of control steps of {self.control_step} s, "
+                f"got {duration}"
+            )
+        if not self.cost_order <= steps <= MAX_STEPS:
+            raise ValueError(
+                f"{name} must give {self.cost_order}..{MAX_STEPS} control steps of "
+                f"{self.control_step} s, got {duration} s ({steps} steps)"
+            )
+        return steps
+
+    @property
+    def pulse_profile(self) -> np.ndarray:
+        """Jerk (m/s^3) that the trapezoidal force pulse adds at each step (unit direction)."""
+        ramp = round(self.perturbation_ramp / self.control_step)
+        hold = round(self.perturbation_hold / self.control_step)
+        slope = self.perturbation_force / (POINT_MASS * self.perturbation_ramp)
+        return np.concatenate([np.full(ramp, slope), np.zeros(hold), np.full(ramp, -slope)])
+
+    def observation_bounds(self) -> np.ndarray:
+        """Finite bounds on |e_k| (dimensionless state error) that no action sequence can leave.
+
+        In units of A and D, |u| <= U = action_scale * peak and the pulse adds at most W, so
+        |e_k(t)| <= E_k + (U + W) / (n - k)! over t <= 1, with E_0 = 1 (3 after a jump).
+        """
+        n = self.cost_order
+        drive = self.action_scale * peak_normalised_input(n)
+        if self.perturbation:
+            worst = (
+                self.perturbation_force
+                / (POINT_MASS * self.perturbation_ramp)
+                * self.duration_range[1] ** 3
+                / self.amplitude_range[0]
+            )
+            drive += worst
+        from math import factorial
+
+        start_error = 3.0 if self.target_jump else 1.0
+        bounds = [start_error + drive / factorial(n)]
+        bounds += [drive / factorial(n - k) for k in range(1, n)]
+        for k in range(n):  # E_0 carried into higher derivatives adds nothing (rest start)
+            bounds[k] = bounds[k] * 1.5 + 1.0  # margin for round-off and float32
+        return np.asarray(bounds)
+
+
+def episode_metrics(
+    config: PointReachConfig,
+    steps: np.ndarray,
+    pos: np.ndarray,
+    vel: np.ndarray,
+    start: np.ndarray,
+    target: np.ndarray,
+    cost: np.ndarray,
+    returns: np.ndarray,
+    clipped: np.ndarray,
+    jump_step: np.ndarray,
+    pulse_step: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """Metrics of E finished episodes from their recorded states (E, T, dim), NaN padded."""
+    h = config.control_step
+    columns = np.arange(pos.shape[1])[None, :]
+    t = np.where(columns <= steps[:, None], columns * h, np.nan)
+    # A jump rotates the target about the start, so |target - start| is the initial amplitude.
+    amplitude = np.linalg.norm(target - start, axis=-1)
+    duration = steps * h
+    result = movement_metrics(
+        t,
+        pos,
+        vel,
+        start,
+        target,
+        duration,
+        cost,
+        order=config.cost_order,
+        position_tolerance=POSITION_TOLERANCE * amplitude,
+        speed_tolerance=SPEED_TOLERANCE * 1.875 * amplitude / duration,
+        returns=returns,
+    )
+    result["clipped_actions"] = np.asarray(clipped, dtype=np.float64)
+    if config.target_jump:
+        result["jump_time"] = jump_step * h
+    if config.perturbation:
+        result["perturbation_time"] = pulse_step * h
+    return result
+
+
+class EpisodeMetrics(Mapping):
+    """``info["metrics"]``, computed from the recorded episode(s) when first read.
+
+    Behaves as a read-only dict: of floats for one episode (``scatter=None``), or of arrays of
+    length ``scatter[1]`` holding the episodes at positions ``scatter[0]`` (zeros elsewhere) in
+    a vector environment. The spectral metrics cost about as much as a whole episode of steps,
+    so they are evaluated lazily: training loops that never read them do not pay for them.
+    It holds only arrays and the configuration (it pickles).
+    """
+
+    def __init__(self, arguments: tuple, scatter: tuple[np.ndarray, int] | None = None):
+        self._arguments = arguments
+        self._scatter = scatter
+        self._values: dict[str, Any] | None = None
+
+    def _evaluate(self) -> dict[str, Any]:
+        if self._values is None:
+            values = episode_metrics(*self._arguments)
+            if self._scatter is None:
+                self._values = {key: value[0].item() for key, value in values.items()}
+            else:
+                index, size = self._scatter
+                self._values = {}
+                for key, value in values.items():
+                    full = np.zeros(size)
+                    full[index] = value
+                    self._values[key] = full
+        return self._values
+
+    def __getitem__(self, key: str):
+        return self._evaluate()[key]
+
+    def __iter__(self):
+        return iter(self._evaluate())
+
+    def __len__(self) -> int:
+        return len(self._evaluate())
+
+    def __repr__(self) -> str:
+        return f"EpisodeMetrics({self._evaluate()!r})"
+
+
+class PointReachBatch:
+    """B independent point-mass reaches stepped together (B = 1 for the single environment).
+
+    Holds physical state (SI units) of shape (B, n, dim): position, velocity, ..., the
+    (n-1)-th derivative; the input is the n-th derivative held over each control step and the
+    state is advanced by the exact zero-order-hold map of :func:`envs.analytic.chain_integrator`.
+    """
+
+    def __init__(self, config: PointReachConfig, copies: int, record: bool = True):
+        self.config = config
+        self.copies = copies
+        self.record = record
+        n, dim = config.cost_order, config.dim
+        self.order, self.dim = n, dim
+        self.phi, self.gamma = chain_integrator(n, config.control_step)
+        self.peak_input = peak_normalised_input(n)
+        self.cost_name = derivative_name(n)
+        self.term_names = reward_term_names(n)
+        self.pulse = config.pulse_profile if config.perturbation else np.zeros(0)
+        max_steps = config.steps_for(config.duration_range[1])
+        self.max_steps = max_steps
+        self.state = np.zeros((n, copies, dim))  # derivative-major: one product per step
+        self._transition = np.concatenate([self.phi, self.gamma[:, None]], axis=1)  # (n, n + 1)
+        self._augmented = np.zeros((n + 1, copies, dim))  # (state; input)
+        self.target = np.zeros((copies, dim))
+        self.start = np.zeros((copies, dim))
+        self.amplitude = np.ones(copies)
+        self.duration = np.ones(copies)
+        self.steps = np.ones(copies, dtype=np.int64)
+        self.step_index = np.zeros(copies, dtype=np.int64)
+        self.input_scale = np.ones(copies)
+        self.scale = np.ones((n, copies, 1))
+        self.cost_norm = np.ones(copies)
+        self.cost_coef = np.ones(copies)  # -cost_weight * h / J_n: reward per unit |u|^2
+        self.inv_steps = np.ones(copies)
+        self.target_scaled = np.zeros((copies, dim))  # target / A, for the position error
+        self.jump_step = np.full(copies, -1, dtype=np.int64)
+        self.jump_target = np.zeros((copies, dim))
+        self.pulse_step = np.full(copies, -1, dtype=np.int64)
+        self.pulse_direction = np.zeros((copies, dim))
+        self.potential = np.zeros(copies)
+        self.cost = np.zeros(copies)
+        self.returns = np.zeros(copies)
+        self.clipped = np.zeros(copies, dtype=np.int64)
+        self._rows = np.arange(copies)
+        if record:
+            # Position and velocity after every step, what the episode metrics need.
+            self.recorded = np.full((copies, max_steps + 1, 2, dim), np.nan)
+
+    # ---- episodes --------------------------------------------------------------------------
+
+    def reset(self, index: np.ndarray, uniforms: np.ndarray, options: dict | None = None) -> None:
+        """Start new episodes in copies ``index`` from their uniform draws (len(index), K)."""
+        cfg, dim = self.config, self.dim
+        u = uniforms
+        lo, hi = cfg.amplitude_range
+        amplitude = lo + (hi - lo) * u[:, 0]
+        direction = unit_directions(dim, u[:, 1], u[:, 2])
+        slo, shi = cfg.start_range
+        start = slo + (shi - slo) * u[:, 4 : 4 + dim]
+        n_lo = cfg.steps_for(cfg.duration_range[0])
+        steps = n_lo + np.minimum(
+            (u[:, 3] * (self.max_steps - n_lo + 1)).astype(np.int64), self.max_steps - n_lo
+        )
+        target = start + amplitude[:, None] * direction
+        if options:
+            start, target, steps = self._apply_options(options, start, target, steps, len(index))
+            amplitude = np.linalg.norm(target - start, axis=-1)
+        duration = steps * cfg.control_step
+        count = len(index)
+        if count == self.copies:
+            index = slice(None)  # basic indexing is several times cheaper than fancy indexing
+        self.start[index] = start
+        self.target[index] = target
+        self.amplitude[index] = amplitude
+        self.duration[index] = duration
+        self.steps[index] = steps
+        self.step_index[index] = 0
+        self.state[:, index] = 0.0
+        self.state[0, index] = start
+        self._augmented[:-1, index] = self.state[:, index]
+        self.input_scale[index] = (
+            cfg.action_scale * self.peak_input * amplitude / duration**self.order
+        )
+        self.scale[:, index, 0] = terminal_scale(self.order, amplitude, duration)
+        self.cost_norm[index] = cost_normaliser(self.order, amplitude, duration)
+        self.potential[index] = -1.0
+        self.cost[index] = 0.0
+        self.returns[index] = 0.0
+        self.clipped[index] = 0
+        if cfg.target_jump:
+            wlo, whi = cfg.jump_window
+            self.jump_step[index] = np.maximum(
+                1, np.round((wlo + (whi - wlo) * u[:, 7]) * steps)
+            ).astype(np.int64)
+            alo, ahi = np.deg2rad(cfg.jump_angle_range_deg)
+            angle = (alo + (ahi - alo) * u[:, 8]) * np.where(u[:, 9] < 0.5, -1.0, 1.0)
+            reach = target - start
+            side = perpendicular_directions(
+                reach / np.linalg.norm(reach, axis=-1, keepdims=True), u[:, 10]
+            )
+            side *= np.linalg.norm(reach, axis=-1, keepdims=True)
+            self.jump_target[index] = (
+                start + np.cos(angle)[:, None] * reach + np.sin(angle)[:, None] * side
+            )
+        if cfg.perturbation:
+            wlo, whi = cfg.perturbation_window
+            self.pulse_step[index] = np.round((wlo + (whi - wlo) * u[:, 7]) * steps).astype(
+                np.int64
+            )
+            self.pulse_direction[index] = unit_directions(dim, u[:, 8], u[:, 9])
+        self.target_scaled[index] = self.target[index] * self.scale[0, index]
+        self.cost_coef[index] = -cfg.weights.cost_weight * cfg.control_step / self.cost_norm[index]
+        self.inv_steps[index] = 1.0 / steps
+        if self.record:
+            # No need to clear the rows: metrics read each episode up to its own length.
+            self.recorded[index, 0] = self.state[:2, index].transpose(1, 0, 2)
+
+    def _apply_options(self, options, start, target, steps, count):
+        cfg = self.config
+        unknown = set(options) - {"start", "target", "duration"}
+        if unknown:
+            raise ValueError(
+                f"options may hold 'start', 'target' and 'duration', got {sorted(unknown)}"
+            )
+        if "start" in options:
+            start = np.broadcast_to(
+                _checks.finite_array("options['start']", options["start"]), (count, cfg.dim)
+            )
+        if "target" in options:
+            target = np.broadcast_to(
+                _checks.finite_array("options['target']", options["target"]), (count, cfg.dim)
+            )
+        if "duration" in options:
+            duration = _checks.positive("options['duration']", float(options["duration"]))
+            steps = np.full(count, cfg.steps_for(duration, "options['duration']"))
+            if steps[0] > self.max_steps:
+                raise ValueError(
+                    f"options['duration'] must be <= duration_range max {cfg.duration_range[1]} s"
+                )
+        amplitude = np.linalg.norm(np.asarray(target) - np.asarray(start), axis=-1)
+        if np.any(amplitude <= 0):
+            raise ValueError("options['start'] and options['target'] must differ (amplitude > 0)")
+        if cfg.perturbation and np.any(amplitude < cfg.amplitude_range[0]):
+            raise ValueError(
+                "with perturbation the amplitude must be >= amplitude_range min "
+                f"{cfg.amplitude_range[0]} m"
+            )
+        return np.array(start, dtype=np.float64), np.array(target, dtype=np.float64), steps
+
+    # ---- stepping ----------------------------------------------------------------------------
+
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """Advance every copy one control step; returns (obs, reward, done, terms)."""
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != (self.copies, self.dim):
+            raise ValueError(
+                f"action must have shape {(self.copies, self.dim)}, got {action.shape}"
+            )
+        # One pass in the common case: all entries in [-1, 1] (NaN fails the comparison).
+        if np.abs(action).max() <= 1.0:
+            clipped = action
+            n_clipped = np.zeros(self.copies, dtype=np.int64)
+        else:
+            if not np.isfinite(action).all():
+                raise ValueError("action must be finite (no NaN or inf)")
+            clipped = np.clip(action, -1.0, 1.0)
+            n_clipped = np.count_nonzero(clipped != action, axis=1)
+        jerk = clipped * self.input_scale[:, None]
+        k = self.step_index
+        if self.config.perturbation:
+            offset = k - self.pulse_step
+            active = (offset >= 0) & (offset < len(self.pulse))
+            if active.any():
+                jerk = jerk + np.where(
+                    active[:, None],
+                    self.pulse[np.clip(offset, 0, len(self.pulse) - 1)][:, None]
+                    * self.pulse_direction,
+                    0.0,
+                )
+        # [Phi | Gamma] applied to (state; input) in one einsum (a BLAS matmul on these small
+        # matrices costs more: it wakes its thread pool).
+        self._augmented[-1] = jerk
+        state = np.einsum("ij,jbd->ibd", self._transition, self._augmented)
+        self._augmented[:-1] = state
+        self.state = state
+        k = k + 1
+        self.step_index = k
+        jumped = None
+        if self.config.target_jump:
+            jumped = k == self.jump_step
+            if jumped.any():
+                self.target[jumped] = self.jump_target[jumped]
+                self.target_scaled[jumped] = self.target[jumped] * self.scale[0, jumped]
+        squared_input = np.einsum("bd,bd->b", jerk, jerk)
+        step_cost = squared_input * self.config.control_step
+        self.cost += step_cost
+        done = k >= self.steps
+        weights = self.config.weights
+        error = state * self.scale
+        error[0] -= self.target_scaled
+        distance = np.sqrt(np.einsum("bd,bd->b", error[0], error[0]))
+        potential = np.where(done, 0.0, -distance)
+        reward_cost = squared_input * self.cost_coef
+        reward_progress = weights.progress_weight * (potential - self.potential)
+        self.potential = potential
+        if done.any():
+            squared = np.einsum("kbd,kbd->b", error, error)
+            reward_terminal = np.where(done, -weights.terminal_weight * squared, 0.0)
+        else:
+            reward_terminal = np.zeros(self.copies)
+        reward = reward_cost + reward_terminal + reward_progress
+        self.returns += reward
+        self.clipped += n_clipped
+        obs = self._observation(error, k)
+        if self.record:
+            # Every copy records at its own step index k (1..steps); usually they are in step.
+            if k[0] == k[-1] and (k == k[0]).all():
+                self.recorded[:, min(int(k[0]), self.max_steps)] = state[:2].transpose(1, 0, 2)
+            else:
+                self.recorded[self._rows, np.minimum(k, self.max_steps)] = state[:2].transpose(
+                    1, 0, 2
+                )
+        terms = {
+            self.term_names[0]: reward_cost,
+            "reward_terminal": reward_terminal,
+            "reward_progress": reward_progress,
+            f"{self.cost_name}_cost": step_cost,
+            "clipped_actions": n_clipped,
+        }
+        if jumped is not None:
+            terms["target_jumped"] = jumped
+        return obs, reward, done, terms
+
+    def observation(self, index: np.ndarray | None = None) -> np.ndarray:
+        """Observations of the copies ``index`` (all by default), shape (len, n * dim + 2)."""
+        index = slice(None) if index is None else index
+        scale = self.scale[:, index]
+        error = self.state[:, index] * scale
+        error[0] -= self.target_scaled[index]
+        return self._observation(error, self.step_index[index], index)
+
+    def _observation(self, error: np.ndarray, k: np.ndarray, index=slice(None)) -> np.ndarray:
+        copies = error.shape[1]
+        obs = np.empty((copies, self.order * self.dim + 2), dtype=np.float32)
+        obs[:, :-2].reshape(copies, self.order, self.dim)[:] = error.transpose(1, 0, 2)
+        inv_steps = self.inv_steps[index]
+        obs[:, -2] = 1.0 - k * inv_steps
+        obs[:, -1] = inv_steps
+        return obs
+
+    # ---- episode summary ---------------------------------------------------------------------
+
+    def metrics(self, index: np.ndarray) -> EpisodeMetrics:
+        """Lazy ``info["metrics"]`` of the episodes in copies ``index`` (at their last step).
+
+        The arrays are copied now, so later steps and resets do not change the result.
+        """
+        if not self.record:
+            raise RuntimeError("metrics need the recorded trajectory (record=True)")
+        if len(index) == self.copies:
+            # All episodes end together (the usual case): hand over the buffer, take a new one.
+            recorded, self.recorded = self.recorded, np.empty_like(self.recorded)
+        else:
+            recorded = self.recorded[index]
+        arguments = (
+            self.config,
+            self.steps[index],
+            recorded[:, :, 0],
+            recorded[:, :, 1],
+            self.start[index],
+            self.target[index],
+            self.cost[index],
+            self.returns[index],
+            self.clipped[index],
+            self.jump_step[index],
+            self.pulse_step[index],
+        )
+        return EpisodeMetrics(arguments, (np.asarray(index), self.copies))
+
+
+class PointReachEnv(gym.Env):
+    """Reach a target with a point in 1-3 D whose n-th position derivative is the action.
+
+    ## Description
+    A point of mass 1 kg moves in ``dim`` dimensions as a chain of ``cost_order`` integrators
+    (default 3: the state is position, velocity and acceleration, the action is jerk;
+    ``cost_order=2`` makes the action an acceleration, 4 a snap). The action is held constant
+    over each control step and the state is advanced by the exact solution, so the cost of a
+    step is exactly ``|u|^2 h``. Each episode asks for a reach from a start to a target in a
+    movement time D; the reward scores the integrated squared n-th derivative against the
+    analytic optimum C_n A^2 / D^(2n-1) (720 A^2/D^5 for jerk, Hogan 1984) and the error of the
+    final state. The exact optimum of this reward is known (agent ``optimal``), and so is the
+    discrete limit of any stepped controller (``envs.analytic.discrete_min_jerk_cost``).
+
+    ## Action Space
+    ``Box(-1, 1, (dim,), float32)``: the n-th derivative in units of
+    ``action_scale * P_n^(n)(0) * A / D^n`` (for jerk, ``action_scale * 60 A/D^3``, twice the
+    peak jerk of the minimum-jerk reach at the default ``action_scale=2``). Actions outside
+    [-1, 1] are clipped; ``info["clipped_actions"]`` counts the clipped components. A NaN or
+    infinite action raises ``ValueError``.
+
+    ## Observation Space
+    ``Box(float32)`` of size ``cost_order * dim + 2``: the state error relative to the current
+    target, ``(x^(k) - target^(k)) D^k / A`` for k = 0..n-1 (position, velocity, acceleration
+    for jerk; each block ``dim`` long; the target is at rest), then the time to go as a
+    fraction of D (1 at the start, 0 at the end), then the control step as a fraction of D
+    (1/N for an episode of N steps; constant within an episode, it tells a controller the
+    horizon when durations vary). A is the episode's initial amplitude. The
+    bounds are finite: no action sequence can leave them (``PointReachConfig.observation_bounds``).
+    This is the state an optimal controller needs: the observation is Markov.
+
+    ## Rewards
+    ``reward = reward_<cost> + reward_terminal + reward_progress`` (``reward_jerk`` for jerk):
+    - ``reward_jerk = -cost_weight * |u|^2 h / (C_n A^2 / D^(2n-1))``, every step;
+    - ``reward_terminal = -terminal_weight * sum_k |x^(k) - target^(k)|^2 (D^k/A)^2``, last step;
+    - ``reward_progress = progress_weight * (Phi(s') - Phi(s))`` with ``Phi = -|x - target|/A`` and
+      ``Phi = 0`` once the episode ends: potential-based shaping, which adds the constant
+      ``progress_weight * |x_0 - target|/A`` to every return and keeps the optimal policy.
+    ``info`` carries the three terms, the raw cost of the step ``<cost>_cost``
+    (``jerk_cost``, m^2/s^5) and ``clipped_actions``; at the last step ``info["metrics"]``
+    (``jerk_cost``, ``jerk_ratio``, ``endpoint_error``, ``terminal_speed``, ``success``,
+    ``movement_time``, ``peak_speed``, ``peak_speed_ratio``, ``max_path_deviation``, ``ldlj``,
+    ``sparc``, ``amplitude``, ``duration``, ``return``, ``clipped_actions``; for other orders
+    ``snap_cost``/``snap_ratio`` etc.) and ``info["trajectory"]``. ``success`` means an
+    endpoint error <= 1% of A and a terminal speed <= 5% of 1.875 A/D.
+
+    ## Starting State
+    At rest at a start drawn uniformly in ``start_range`` per coordinate; the target lies at
+    a distance drawn uniformly in ``amplitude_range`` in a uniformly drawn direction; the
+    duration is drawn uniformly (in whole control steps) from ``duration_range``.
+    ``reset(options={"start": ..., "target": ..., "duration": ...})`` fixes any of them
+    (metres, seconds), e.g. the seed's example ``{"start": [0.0], "target": [0.1],
+    "duration": 0.5}`` in 1-D.
+
+    ## Episode End
+    The episode terminates at t = D (``round(D / control_step)`` steps); the terminal term
+    scores the state there (there is no hold period). ``max_episode_steps`` (1000) truncates
+    only if a duration longer than 10 s were allowed, which the checks forbid.
+
+    ## Arguments
+    - ``dim=2``: 1, 2 or 3 dimensions.
+    - ``cost_order=3``: n in 2..6, the derivative that is the action and that is scored.
+    - ``amplitude_range=(0.05, 0.3)``: reach distances (m), min > 0.
+    - ``start_range=(-0.1, 0.1)``: range (m) of each start coordinate.
+    - ``duration_range=(0.5, 0.5)``: movement durations (s), whole control steps.
+    - ``control_step=0.01``: the control step h (s).
+    - ``action_scale=2.0``: action 1 means ``action_scale`` times the optimum's peak input.
+    - ``cost_weight=1.0``, ``terminal_weight=1000.0``, ``progress_weight=1.0``: reward weights
+      (>= 0).
+    - ``target_jump=False``: at a step drawn uniformly in ``jump_window=(0.1, 0.4)`` (fractions
+      of D) the target jumps to the start-target vector rotated by an angle drawn from
+      ``jump_angle_range_deg=(30.0, 90.0)`` (either sign); ``info["target_jumped"]`` is True
+      on that step and ``info["metrics"]["jump_time"]`` (s) says when. Needs dim >= 2.
+    - ``perturbation=False``: a trapezoidal force pulse of ``perturbation_force=1.0`` N on the
+      1 kg point in a uniformly drawn direction, ramping up over ``perturbation_ramp=0.02`` s,
+      holding ``perturbation_hold=0.03`` s and ramping down, starting at a step drawn in
+      ``perturbation_window=(0.1, 0.5)`` (fractions of D); ``info["metrics"]["perturbation_time"]``
+      (s) says when. The pulse's jerk counts in the cost. Needs cost_order 3.
+    - ``render_mode=None``: the point mass does not render.
+
+    ## Version History
+    - v0: initial version.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 100}
+
+    def __init__(
+        self,
+        dim: int = 2,
+        cost_order: int = 3,
+        amplitude_range: tuple[float, float] = AMPLITUDE_RANGE,
+        start_range: tuple[float, float] = START_RANGE,
+        duration_range: tuple[float, float] = (DURATION, DURATION),
+        control_step: float = CONTROL_STEP,
+        action_scale: float = 2.0,
+        cost_weight: float = 1.0,
+        terminal_weight: float = 1000.0,
+        progress_weight: float = 1.0,
+        target_jump: bool = False,
+        jump_window: tuple[float, float] = (0.1, 0.4),
+        jump_angle_range_deg: tuple[float, float] = (30.0, 90.0),
+        perturbation: bool = False,
+        perturbation_force: float = 1.0,
+        perturbation_window: tuple[float, float] = (0.1, 0.5),
+        perturbation_ramp: float = 0.02,
+        perturbation_hold: float = 0.03,
+        render_mode: str | None = None,
+    ):
+        if render_mode is not None:
+            raise ValueError(
+                f"render_mode must be None (the point mass does not render), got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self.config = PointReachConfig(
+            dim=dim,
+            cost_order=cost_order,
+            amplitude_range=tuple(amplitude_range),
+            start_range=tuple(start_range),
+            duration_range=tuple(duration_range),
+            control_step=control_step,
+            action_scale=action_scale,
+            weights=RewardWeights(cost_weight, terminal_weight, progress_weight),
+            target_jump=bool(target_jump),
+            jump_window=tuple(jump_window),
+            jump_angle_range_deg=tuple(jump_angle_range_deg),
+            perturbation=bool(perturbation),
+            perturbation_force=perturbation_force,
+            perturbation_window=tuple(perturbation_window),
+            perturbation_ramp=perturbation_ramp,
+            perturbation_hold=perturbation_hold,
+        )
+        # The single env keeps its own scalar state and trajectory; the batch draws episodes.
+        self._batch = PointReachBatch(self.config, 1, record=False)
+        bounds = np.repeat(self.config.observation_bounds(), dim)
+        high = np.concatenate([bounds, [1.0, 1.0 / self.config.cost_order]]).astype(np.float32)
+        low = np.concatenate([-bounds, [0.0, 0.0]]).astype(np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (dim,), dtype=np.float32)
+        self._index = np.zeros(1, dtype=np.int64)
+        self._needs_reset = True
+        self._dim, self._order, self._h = dim, self.config.cost_order, self.config.control_step
+        phi, gamma = self._batch.phi, self._batch.gamma
+        self._c2, self._c3 = self._h**2 / 2, self._h**3 / 6
+        # Row r of the exact update: z_r += sum_j phi[r, j] z_j (j > r) + gamma[r] u.
+        self._update = [
+            ([(j, float(phi[r, j])) for j in range(r + 1, self._order)], float(gamma[r]))
+            for r in range(self._order)
+        ]
+        self._pulse = self._batch.pulse.tolist()
+        weights = self.config.weights
+        self._cost_weight = weights.cost_weight
+        self._terminal_weight = weights.terminal_weight
+        self._progress_weight = weights.progress_weight
+        self._term_names = self._batch.term_names
+        self._cost_key = f"{self._batch.cost_name}_cost"
+
+    @property
+    def cost_order(self) -> int:
+        return self.config.cost_order
+
+    @property
+    def control_step(self) -> float:
+        return self.config.control_step
+
+    def step(self, action):
+        # A scalar twin of PointReachBatch.step (tested to agree step by step): for one copy,
+        # plain Python floats are several times faster than numpy on arrays of 2-18 numbers.
+        if self._needs_reset:
+            raise RuntimeError("call reset() before step(); the episode has ended")
+        if type(action) is np.ndarray and action.ndim == 1:
+            values = action.tolist()
+        else:
+            values = np.asarray(action, dtype=np.float64).ravel().tolist()
+        dim, n = self._dim, self._order
+        if len(values) != dim:
+            raise ValueError(f"action must have {dim} components, got {len(values)}")
+        clipped = 0
+        for i, value in enumerate(values):
+            if not -1.0 <= value <= 1.0:
+                if not math.isfinite(value):
+                    raise ValueError(f"action must be finite (no NaN or inf), got {values}")
+                values[i] = 1.0 if value > 0 else -1.0
+                clipped += 1
+        scale = self._input_scale
+        jerk = [value * scale for value in values]
+        k = self._k
+        if self._pulse_left is not None:
+            offset = k - self._pulse_step
+            if 0 <= offset < len(self._pulse):
+                push = self._pulse[offset]
+                jerk = [u + push * w for u, w in zip(jerk, self._pulse_direction)]
+        # State: one tuple (x, x', ..., x^(n-1)) per coordinate; exact zero-order-hold update.
+        h = self._h
+        if n == 3:
+            c2, c3 = self._c2, self._c3
+            z = [
+                (x + h * v + c2 * a + c3 * u, v + h * a + c2 * u, a + h * u)
+                for (x, v, a), u in zip(self._z, jerk)
+            ]
+        else:
+            z = [
+                tuple(
+                    sum(c * zd[j] for j, c in couplings) + zd[r] + g * u
+                    for r, (couplings, g) in enumerate(self._update)
+                )
+                for zd, u in zip(self._z, jerk)
+            ]
+        self._z = z
+        k += 1
+        self._k = k
+        info: dict[str, Any] = {}
+        target = self._target
+        if self._jump_step == k:
+            self._target = target = self._jump_target
+            info["target_jumped"] = True
+        elif self._jump_step >= 0:
+            info["target_jumped"] = False
+        step_cost = sum(u * u for u in jerk) * h
+        self._cost += step_cost
+        done = k >= self._steps
+        scales = self._scales
+        s0 = scales[0]
+        position_error = [(zd[0] - td) * s0 for zd, td in zip(z, target)]
+        errors = position_error + [zd[r] * scales[r] for r in range(1, n) for zd in z]
+        potential = 0.0 if done else -math.sqrt(sum(e * e for e in position_error))
+        reward_cost = -self._cost_weight * step_cost / self._cost_norm
+        reward_progress = self._progress_weight * (potential - self._potential)
+        self._potential = potential
+        reward_terminal = -self._terminal_weight * sum(e * e for e in errors) if done else 0.0
+        reward = reward_cost + reward_terminal + reward_progress
+        self._return += reward
+        self._clipped += clipped
+        errors.append(1.0 - k / self._steps)
+        errors.append(self._step_fraction)
+        obs = np.array(errors, dtype=np.float32)
+        self._trajectory.append((z, jerk, target))
+        info[self._term_names[0]] = reward_cost
+        info["reward_terminal"] = reward_terminal
+        info["reward_progress"] = reward_progress
+        info[self._cost_key] = step_cost
+        info["clipped_actions"] = clipped
+        if done:
+            self._needs_reset = True
+            info["trajectory"] = trajectory = self._trajectory_arrays()
+            info["metrics"] = EpisodeMetrics(
+                (
+                    self.config,
+                    np.array([self._steps]),
+                    trajectory["pos"][None],
+                    trajectory["vel"][None],
+                    self._start[None],
+                    np.asarray(target)[None],
+                    np.array([self._cost]),
+                    np.array([self._return]),
+                    np.array([self._clipped]),
+                    np.array([self._jump_step]),
+                    np.array([self._pulse_step]),
+                )
+            )
+        return obs, reward, done, False, info
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        batch = self._batch
+        batch.reset(self._index, draw_uniforms(self.np_random)[None, :], options)
+        self._needs_reset = False
+        # Load the episode into the scalar state of step().
+        self._z = [tuple(column) for column in batch.state[:, 0].T.tolist()]
+        self._target = batch.target[0].tolist()
+        self._start = batch.start[0].copy()
+        self._steps = int(batch.steps[0])
+        self._step_fraction = 1.0 / self._steps
+        self._input_scale = float(batch.input_scale[0])
+        self._scales = batch.scale[:, 0, 0].tolist()
+        self._cost_norm = float(batch.cost_norm[0])
+        self._jump_step = int(batch.jump_step[0]) if self.config.target_jump else -1
+        self._jump_target = batch.jump_target[0].tolist()
+        self._pulse_step = int(batch.pulse_step[0]) if self.config.perturbation else -1
+        self._pulse_left = True if self.config.perturbation else None
+        self._pulse_direction = batch.pulse_direction[0].tolist()
+        self._k = 0
+        self._cost = 0.0
+        self._return = 0.0
+        self._clipped = 0
+        self._potential = -1.0
+        self._trajectory = [(self._z, [np.nan] * self._dim, self._target)]
+        return batch.observation()[0], self._reset_info()
+
+    def _trajectory_arrays(self) -> dict[str, np.ndarray]:
+        states = np.array([z for z, _, _ in self._trajectory]).transpose(0, 2, 1)  # (T, n, dim)
+        jerk = np.array([u for _, u, _ in self._trajectory[1:]] + [[np.nan] * self._dim])
+        out = {
+            "t": np.arange(len(self._trajectory)) * self._h,
+            "pos": states[:, 0],
+            "vel": states[:, 1],
+            "acc": states[:, 2] if self._order > 2 else np.full_like(states[:, 0], np.nan),
+            "jerk": jerk,
+            "target": np.array([target for _, _, target in self._trajectory]),
+        }
+        return out
+
+    def _reset_info(self) -> dict[str, Any]:
+        batch = self._batch
+        info = {
+            "start": batch.start[0].copy(),
+            "target": batch.target[0].copy(),
+            "duration": float(batch.duration[0]),
+            "amplitude": float(batch.amplitude[0]),
+        }
+        return info

@@ -1,0 +1,146 @@
+"""A natively vectorised point-mass reaching environment (batched numpy, one process).
+
+``gym.make_vec("MinJerk/PointReach2D-v0", num_envs=1024)`` builds it (registered as the ids'
+``vector_entry_point``). Copy i reset with ``seed=s`` draws its episodes from its own generator
+seeded with ``s + i``, exactly as a :class:`envs.point_reach.PointReachEnv` reset with seed
+``s + i`` would, so both give the same episodes step by step.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from envs import _checks
+from envs.point_reach import PointReachBatch, PointReachEnv
+from envs.reaching import DRAWS_PER_EPISODE
+
+
+class PointReachVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`envs.point_reach.PointReachEnv` stepped as one batch.
+
+    Args:
+        num_envs: number of copies (>= 1).
+        autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after an
+            episode ends resets that copy and ignores its action) or ``AutoresetMode.SAME_STEP``
+            (the copy resets within the step that ends it; the last observation of the episode
+            is in ``infos["final_obs"]`` and its info in ``infos["final_info"]``).
+        metrics: compute ``infos["metrics"]`` at episode ends (costs a little time; the raw
+            per-step terms are always there).
+        max_episode_steps: passed by ``gym.make_vec``; episodes end at their duration, which
+            the configuration keeps within this limit.
+        **kwargs: the arguments of :class:`envs.point_reach.PointReachEnv`.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        metrics: bool = True,
+        max_episode_steps: int | None = None,
+        **kwargs: Any,
+    ):
+        self.num_envs = _checks.integer("num_envs", num_envs, 1)
+        mode = AutoresetMode(autoreset_mode)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
+        self.autoreset_mode = mode
+        self.metadata = {"autoreset_mode": mode, "render_modes": []}
+        self.render_mode = None
+        single = PointReachEnv(**kwargs)
+        self.config = single.config
+        self.spec_kwargs = kwargs
+        self.single_observation_space = single.observation_space
+        self.single_action_space = single.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.compute_metrics = bool(metrics)
+        self._batch = PointReachBatch(self.config, self.num_envs, record=self.compute_metrics)
+        self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
+        self._all = np.arange(self.num_envs)
+        self._ended = np.zeros(self.num_envs, dtype=bool)
+        self._has_reset = False
+
+    @property
+    def cost_order(self) -> int:
+        return self.config.cost_order
+
+    @property
+    def control_step(self) -> float:
+        return self.config.control_step
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
+        if seed is not None:
+            seeds = (
+                [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+            )
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed must be an int or {self.num_envs} ints, got {len(seeds)}")
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        self._reset_copies(self._all, options)
+        self._ended[:] = False
+        self._has_reset = True
+        return self._batch.observation(), {}
+
+    def _reset_copies(self, index: np.ndarray, options: dict[str, Any] | None = None) -> None:
+        self._batch.reset(index, self._draws(index), options)
+
+    def _draws(self, index: np.ndarray) -> np.ndarray:
+        """Each copy's block of uniforms, from its own generator (as the single env draws)."""
+        uniforms = np.empty((len(index), DRAWS_PER_EPISODE))
+        for row, i in enumerate(index):
+            self._rngs[i].random(out=uniforms[row])
+        return uniforms
+
+    def step(self, actions):
+        if not self._has_reset:
+            raise RuntimeError("call reset() before step()")
+        batch = self._batch
+        actions = np.asarray(actions, dtype=np.float64)
+        restarting = None
+        if self.autoreset_mode is AutoresetMode.NEXT_STEP and self._ended.any():
+            # These copies' episodes ended on the previous step: they start new ones now and
+            # their actions are ignored. A reset is a pure function of its draws, so reset
+            # before the batched step (which moves them one harmless step) and again after.
+            restarting = np.flatnonzero(self._ended)
+            restart_draws = self._draws(restarting)
+            batch.reset(restarting, restart_draws)
+            actions = actions.copy()
+            actions[restarting] = 0.0
+        obs, reward, done, terms = batch.step(actions)
+        if restarting is not None:
+            batch.reset(restarting, restart_draws)
+            obs[restarting] = batch.observation(restarting)
+            reward[restarting] = 0.0
+            done[restarting] = False
+            for value in terms.values():
+                value[restarting] = 0
+        infos: dict[str, Any] = dict(terms)
+        ended = np.flatnonzero(done)
+        if ended.size and self.compute_metrics:
+            infos["metrics"] = batch.metrics(ended)
+            infos["_metrics"] = done.copy()
+        terminations = done.copy()
+        truncations = np.zeros(self.num_envs, dtype=bool)
+        if self.autoreset_mode is AutoresetMode.SAME_STEP:
+            if ended.size:
+                final_obs = np.full(self.num_envs, None, dtype=object)
+                for i in ended:
+                    final_obs[i] = obs[i].copy()
+                infos["final_obs"] = final_obs
+                infos["_final_obs"] = done.copy()
+                self._reset_copies(ended)
+                obs[ended] = batch.observation(ended)
+        else:
+            self._ended = done
+        return obs, reward, terminations, truncations, infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        pass
+
+
+__all__ = ["PointReachVectorEnv"]

@@ -1,0 +1,109 @@
+"""What every reaching task of the suite shares: reward terms, episode draws, tolerances.
+
+The point-mass and arm environments score a reach the same way (SCIENCE.md sections 1-4, 8):
+
+- ``reward_<cost>`` = -cost_weight * (integral of |d^n x/dt^n|^2 over the step) / J_n, with
+  J_n = C_n A^2 / D^(2n-1) the episode's analytic optimum (n = 3: 720 A^2/D^5), so an optimal
+  episode scores about -cost_weight in total whatever its amplitude A and duration D;
+- ``reward_terminal`` = -terminal_weight * sum_k |x^(k) - target^(k)|^2 (D^k / A)^2 over the
+  derivatives k = 0..n-1 of the final state (position, velocity, acceleration for n = 3),
+  given on the last step only;
+- ``reward_progress`` = progress_weight * (Phi(s') - Phi(s)), Phi(s) = -|x - target| / A and
+  Phi = 0 at the end of the episode: a potential difference (Ng et al. 1999), so the shaping
+  adds the constant -Phi(s_0) to every return and leaves the optimal policy unchanged while it
+  gives PPO a dense signal (a terminal penalty alone does not train, SCIENCE.md section 8).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from envs import _checks
+from envs.analytic import _min_derivative_cost, derivative_name
+
+#: Uniform draws consumed by every episode reset, whatever the variant, so that a seed gives
+#: the same episode in the single and the vector environment.
+DRAWS_PER_EPISODE = 12
+
+#: Success tolerances: endpoint within this fraction of the amplitude ...
+POSITION_TOLERANCE = 0.01
+#: ... and terminal speed within this fraction of the minimum-jerk peak speed 1.875 A/D.
+SPEED_TOLERANCE = 0.05
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the named reward terms (all >= 0)."""
+
+    cost_weight: float = 1.0
+    terminal_weight: float = 1000.0
+    progress_weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("cost_weight", "terminal_weight", "progress_weight"):
+            _checks.nonnegative(name, getattr(self, name))
+
+
+def reward_term_names(order: int) -> tuple[str, str, str]:
+    """``('reward_jerk', 'reward_terminal', 'reward_progress')`` for order 3, and so on."""
+    return (f"reward_{derivative_name(order)}", "reward_terminal", "reward_progress")
+
+
+def cost_normaliser(order: int, amplitude, duration) -> np.ndarray:
+    """J_n of the episode's straight rest-to-rest reach: the cost term's denominator.
+
+    Inputs are validated by the environment's configuration (amplitude > 0, duration > 0).
+    """
+    return _min_derivative_cost(order, amplitude, duration)
+
+
+def terminal_scale(order: int, amplitude, duration) -> np.ndarray:
+    """Per-derivative factors D^k / A (k = 0..n-1) that make the final state dimensionless.
+
+    Shape ``(n,) + np.shape(amplitude)``.
+    """
+    amplitude = np.asarray(amplitude, dtype=np.float64)
+    duration = np.asarray(duration, dtype=np.float64)
+    powers = np.arange(order).reshape((order,) + (1,) * duration.ndim)
+    return duration**powers / amplitude
+
+
+def draw_uniforms(rng: np.random.Generator) -> np.ndarray:
+    """The block of uniforms on [0, 1) that one episode reset consumes.
+
+    ``rng.random(out=row)`` with a row of this length draws the same numbers.
+    """
+    return rng.random(DRAWS_PER_EPISODE)
+
+
+def unit_directions(dim: int, u1: np.ndarray, u2: np.ndarray) -> np.ndarray:
+    """Uniformly distributed unit vectors (B, dim) from two uniform draws per episode.
+
+    1-D: +-1; 2-D: angle 2 pi u1; 3-D: z = 2 u1 - 1 and azimuth 2 pi u2 (Archimedes).
+    """
+    if dim == 1:
+        return np.where(u1 < 0.5, -1.0, 1.0)[:, None]
+    if dim == 2:
+        angle = 2 * np.pi * u1
+        return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+    z = 2 * u1 - 1
+    radius = np.sqrt(np.maximum(0.0, 1 - z * z))
+    azimuth = 2 * np.pi * u2
+    return np.stack([radius * np.cos(azimuth), radius * np.sin(azimuth), z], axis=-1)
+
+
+def perpendicular_directions(direction: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Unit vectors perpendicular to ``direction`` (B, dim), dim 2 or 3; ``u`` picks one in 3-D."""
+    if direction.shape[-1] == 2:
+        return np.stack([-direction[:, 1], direction[:, 0]], axis=-1)
+    # 3-D: rotate a fixed orthonormal pair around the direction by angle 2 pi u.
+    helper = np.where(
+        np.abs(direction[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]])
+    )
+    first = np.cross(direction, helper)
+    first /= np.linalg.norm(first, axis=-1, keepdims=True)
+    second = np.cross(direction, first)
+    angle = 2 * np.pi * u[:, None]
+    return np.cos(angle) * first + np.sin(angle) * second

@@ -1,0 +1,39 @@
+"""Registration of the suite under the ``MinJerk`` namespace (string entry points: lazy)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+from envs.point_reach import MAX_STEPS
+
+NAMESPACE = "MinJerk"
+_POINT = "envs.point_reach:PointReachEnv"
+_POINT_VECTOR = "envs.point_reach_vector:PointReachVectorEnv"
+
+#: id -> kwargs of the point-mass tasks. The variants need a wider action range: the feedback
+#: correction after a jump or a push is several times the nominal peak jerk.
+POINT_TASKS: dict[str, dict] = {
+    "PointReach1D-v0": {"dim": 1},
+    "PointReach2D-v0": {"dim": 2},
+    "PointReach3D-v0": {"dim": 3},
+    "PointReach2D-TargetJump-v0": {"dim": 2, "target_jump": True, "action_scale": 8.0},
+    "PointReach2D-Perturbed-v0": {"dim": 2, "perturbation": True, "action_scale": 4.0},
+}
+
+POINT_ENV_IDS = tuple(f"{NAMESPACE}/{name}" for name in POINT_TASKS)
+ENV_IDS = POINT_ENV_IDS
+
+
+def register_suite() -> None:
+    """Register every id once; a second call (or a second import) changes nothing."""
+    for name, kwargs in POINT_TASKS.items():
+        env_id = f"{NAMESPACE}/{name}"
+        if env_id in gym.registry:
+            continue
+        gym.register(
+            id=env_id,
+            entry_point=_POINT,
+            vector_entry_point=_POINT_VECTOR,
+            max_episode_steps=MAX_STEPS,
+            kwargs=dict(kwargs),
+        )
