@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 import gymnasium as gym
@@ -207,14 +208,16 @@ class EpisodeMetrics(Mapping):
     It holds only arrays and the configuration (it pickles).
     """
 
-    def __init__(self, arguments: tuple, scatter: tuple[np.ndarray, int] | None = None):
+    def __init__(self, arguments, scatter: tuple[np.ndarray, int] | None = None):
+        # ``arguments``: the arguments of episode_metrics, or a function that returns them.
         self._arguments = arguments
         self._scatter = scatter
         self._values: dict[str, Any] | None = None
 
     def _evaluate(self) -> dict[str, Any]:
         if self._values is None:
-            values = episode_metrics(*self._arguments)
+            arguments = self._arguments() if callable(self._arguments) else self._arguments
+            values = episode_metrics(*arguments)
             if self._scatter is None:
                 self._values = {key: value[0].item() for key, value in values.items()}
             else:
@@ -237,6 +240,60 @@ class EpisodeMetrics(Mapping):
 
     def __repr__(self) -> str:
         return f"EpisodeMetrics({self._evaluate()!r})"
+
+
+def _single_episode_arguments(config, trajectory, target, summary) -> tuple:
+    """:func:`episode_metrics` arguments for one episode of the single environment."""
+    steps, start, cost, returns, clipped, jump_step, pulse_step = summary
+    return (
+        config,
+        np.array([steps]),
+        trajectory["pos"][None],
+        trajectory["vel"][None],
+        start[None],
+        np.asarray(target, dtype=np.float64)[None],
+        np.array([cost]),
+        np.array([returns]),
+        np.array([clipped]),
+        np.array([jump_step]),
+        np.array([pulse_step]),
+    )
+
+
+class EpisodeTrajectory(Mapping):
+    """``info["trajectory"]`` of one episode: arrays ``t`` (T,), ``pos``, ``vel``, ``acc``,
+    ``jerk`` (the input held over the step that starts at each sample; NaN at the end) and
+    ``target`` (T, dim), built from the recorded states when first read."""
+
+    KEYS = ("t", "pos", "vel", "acc", "jerk", "target")
+
+    def __init__(self, samples: list, step: float, order: int):
+        self._samples, self._step, self._order = samples, step, order
+        self._arrays: dict[str, np.ndarray] | None = None
+
+    def _build(self) -> dict[str, np.ndarray]:
+        if self._arrays is None:
+            samples = self._samples
+            states = np.array([z for z, _, _ in samples]).transpose(0, 2, 1)  # (T, n, dim)
+            nan_row = np.full(states.shape[2], np.nan)
+            self._arrays = {
+                "t": np.arange(len(samples)) * self._step,
+                "pos": states[:, 0],
+                "vel": states[:, 1],
+                "acc": states[:, 2] if self._order > 2 else np.full_like(states[:, 0], np.nan),
+                "jerk": np.array([u for _, u, _ in samples[1:]] + [nan_row]),
+                "target": np.array([target for _, _, target in samples]),
+            }
+        return self._arrays
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self._build()[key]
+
+    def __iter__(self):
+        return iter(self.KEYS)
+
+    def __len__(self) -> int:
+        return len(self.KEYS)
 
 
 class PointReachBatch:
@@ -699,16 +756,17 @@ class PointReachEnv(gym.Env):
         if len(values) != dim:
             raise ValueError(f"action must have {dim} components, got {len(values)}")
         clipped = 0
-        for i, value in enumerate(values):
+        scale = self._input_scale
+        jerk = []
+        for value in values:
             if not -1.0 <= value <= 1.0:
                 if not math.isfinite(value):
                     raise ValueError(f"action must be finite (no NaN or inf), got {values}")
-                values[i] = 1.0 if value > 0 else -1.0
+                value = 1.0 if value > 0 else -1.0
                 clipped += 1
-        scale = self._input_scale
-        jerk = [value * scale for value in values]
+            jerk.append(value * scale)
         k = self._k
-        if self._pulse_left is not None:
+        if self._pulse_step >= 0:
             offset = k - self._pulse_step
             if 0 <= offset < len(self._pulse):
                 push = self._pulse[offset]
@@ -739,22 +797,25 @@ class PointReachEnv(gym.Env):
             info["target_jumped"] = True
         elif self._jump_step >= 0:
             info["target_jumped"] = False
-        step_cost = sum(u * u for u in jerk) * h
+        squared_input = math.hypot(*jerk) ** 2
+        step_cost = squared_input * h
         self._cost += step_cost
         done = k >= self._steps
         scales = self._scales
         s0 = scales[0]
-        position_error = [(zd[0] - td) * s0 for zd, td in zip(z, target)]
-        errors = position_error + [zd[r] * scales[r] for r in range(1, n) for zd in z]
-        potential = 0.0 if done else -math.sqrt(sum(e * e for e in position_error))
-        reward_cost = -self._cost_weight * step_cost / self._cost_norm
+        errors = [(zd[0] - td) * s0 for zd, td in zip(z, target)]
+        potential = 0.0 if done else -math.hypot(*errors)
+        for r in range(1, n):
+            sr = scales[r]
+            errors += [zd[r] * sr for zd in z]
+        reward_cost = squared_input * self._cost_coef
         reward_progress = self._progress_weight * (potential - self._potential)
         self._potential = potential
-        reward_terminal = -self._terminal_weight * sum(e * e for e in errors) if done else 0.0
+        reward_terminal = -self._terminal_weight * math.hypot(*errors) ** 2 if done else 0.0
         reward = reward_cost + reward_terminal + reward_progress
         self._return += reward
         self._clipped += clipped
-        errors.append(1.0 - k / self._steps)
+        errors.append(1.0 - k * self._step_fraction)
         errors.append(self._step_fraction)
         obs = np.array(errors, dtype=np.float32)
         self._trajectory.append((z, jerk, target))
@@ -765,23 +826,24 @@ class PointReachEnv(gym.Env):
         info["clipped_actions"] = clipped
         if done:
             self._needs_reset = True
-            info["trajectory"] = trajectory = self._trajectory_arrays()
+            trajectory = EpisodeTrajectory(self._trajectory, self._h, self._order)
+            info["trajectory"] = trajectory
             info["metrics"] = EpisodeMetrics(
-                (
-                    self.config,
-                    np.array([self._steps]),
-                    trajectory["pos"][None],
-                    trajectory["vel"][None],
-                    self._start[None],
-                    np.asarray(target)[None],
-                    np.array([self._cost]),
-                    np.array([self._return]),
-                    np.array([self._clipped]),
-                    np.array([self._jump_step]),
-                    np.array([self._pulse_step]),
-                )
+                partial(_single_episode_arguments, self.config, trajectory, target, self._summary())
             )
         return obs, reward, done, False, info
+
+    def _summary(self) -> tuple:
+        """What the episode's metrics need besides the trajectory and target (a snapshot)."""
+        return (
+            self._steps,
+            self._start.copy(),
+            self._cost,
+            self._return,
+            self._clipped,
+            self._jump_step,
+            self._pulse_step,
+        )
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -795,12 +857,12 @@ class PointReachEnv(gym.Env):
         self._steps = int(batch.steps[0])
         self._step_fraction = 1.0 / self._steps
         self._input_scale = float(batch.input_scale[0])
+        self._cost_coef = float(batch.cost_coef[0])
         self._scales = batch.scale[:, 0, 0].tolist()
         self._cost_norm = float(batch.cost_norm[0])
         self._jump_step = int(batch.jump_step[0]) if self.config.target_jump else -1
         self._jump_target = batch.jump_target[0].tolist()
         self._pulse_step = int(batch.pulse_step[0]) if self.config.perturbation else -1
-        self._pulse_left = True if self.config.perturbation else None
         self._pulse_direction = batch.pulse_direction[0].tolist()
         self._k = 0
         self._cost = 0.0
@@ -809,19 +871,6 @@ class PointReachEnv(gym.Env):
         self._potential = -1.0
         self._trajectory = [(self._z, [np.nan] * self._dim, self._target)]
         return batch.observation()[0], self._reset_info()
-
-    def _trajectory_arrays(self) -> dict[str, np.ndarray]:
-        states = np.array([z for z, _, _ in self._trajectory]).transpose(0, 2, 1)  # (T, n, dim)
-        jerk = np.array([u for _, u, _ in self._trajectory[1:]] + [[np.nan] * self._dim])
-        out = {
-            "t": np.arange(len(self._trajectory)) * self._h,
-            "pos": states[:, 0],
-            "vel": states[:, 1],
-            "acc": states[:, 2] if self._order > 2 else np.full_like(states[:, 0], np.nan),
-            "jerk": jerk,
-            "target": np.array([target for _, _, target in self._trajectory]),
-        }
-        return out
 
     def _reset_info(self) -> dict[str, Any]:
         batch = self._batch

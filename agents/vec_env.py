@@ -1,0 +1,142 @@
+"""Stable-baselines3 adapter for the native vector environment.
+
+SB3 does not accept Gymnasium vector environments; :class:`SB3VecEnv` presents a
+:class:`envs.point_reach_vector.PointReachVectorEnv` as an SB3 ``VecEnv`` (auto-reset in the
+same step, the last observation in ``infos[i]["terminal_observation"]``), so PPO can train
+on thousands of copies in one process::
+
+    venv = make_sb3_vec_env("MinJerk/PointReach1D-v0", num_envs=16, seed=0)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+
+class _MetricsRow(Mapping):
+    """Copy ``i``'s view of a batch's lazy episode metrics (floats)."""
+
+    def __init__(self, metrics: Mapping, i: int):
+        self._metrics, self._i = metrics, i
+
+    def __getitem__(self, key: str) -> float:
+        return float(self._metrics[key][self._i])
+
+    def __iter__(self):
+        return iter(self._metrics)
+
+    def __len__(self) -> int:
+        return len(self._metrics)
+
+
+class SB3VecEnv(VecEnv):
+    """An SB3 ``VecEnv`` over a Gymnasium vector env with ``AutoresetMode.SAME_STEP``.
+
+    ``infos[i]`` holds the step's reward terms of copy i; at an episode end also
+    ``terminal_observation``, ``TimeLimit.truncated``, ``metrics`` (the episode metrics,
+    evaluated when read) and ``episode`` (``r``: return, ``l``: length), as SB3's Monitor
+    would write it, so ``ep_rew_mean`` is logged without a VecMonitor.
+    """
+
+    def __init__(self, vector_env: Any):
+        if getattr(vector_env, "autoreset_mode", None) is not AutoresetMode.SAME_STEP:
+            raise ValueError("vector_env must use autoreset_mode=AutoresetMode.SAME_STEP")
+        self.vector_env = vector_env
+        super().__init__(
+            vector_env.num_envs, vector_env.single_observation_space, vector_env.single_action_space
+        )
+        self._actions: np.ndarray | None = None
+        self._returns = np.zeros(self.num_envs)
+        self._lengths = np.zeros(self.num_envs, dtype=np.int64)
+
+    def reset(self):
+        seeds = self._seeds
+        seed = None if seeds[0] is None else [int(s) for s in seeds]
+        options = self._options[0] or None
+        obs, _ = self.vector_env.reset(seed=seed, options=options)
+        self._reset_seeds()
+        self._reset_options()
+        self._returns[:] = 0.0
+        self._lengths[:] = 0
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, rewards, terminations, truncations, infos = self.vector_env.step(self._actions)
+        dones = terminations | truncations
+        self._returns += rewards
+        self._lengths += 1
+        per_copy_keys = [
+            key
+            for key, value in infos.items()
+            if isinstance(value, np.ndarray)
+            and not key.startswith("_")
+            and key != "final_obs"
+            and value.shape[:1] == (self.num_envs,)
+        ]
+        out: list[dict[str, Any]] = [
+            {key: infos[key][i].item() for key in per_copy_keys} for i in range(self.num_envs)
+        ]
+        for i in np.flatnonzero(dones):
+            info = out[i]
+            info["terminal_observation"] = infos["final_obs"][i]
+            info["TimeLimit.truncated"] = bool(truncations[i] and not terminations[i])
+            if "metrics" in infos:
+                info["metrics"] = _MetricsRow(infos["metrics"], int(i))
+            info["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i])}
+            self._returns[i] = 0.0
+            self._lengths[i] = 0
+        return obs, rewards.astype(np.float32), dones, out
+
+    def close(self) -> None:
+        self.vector_env.close()
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        return [getattr(self.vector_env, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        setattr(self.vector_env, attr_name, value)
+
+    def env_method(self, method_name: str, *args, indices: VecEnvIndices = None, **kwargs) -> list:
+        method = getattr(self.vector_env, method_name)
+        return [method(*args, **kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None for _ in range(self.num_envs)]
+
+    def _get_indices(self, indices: VecEnvIndices) -> Iterable[int]:
+        if indices is None:
+            return range(self.num_envs)
+        if isinstance(indices, int):
+            return [indices]
+        return indices
+
+
+def make_sb3_vec_env(
+    env_id: str, num_envs: int, seed: int | None = None, env_kwargs: dict | None = None
+) -> SB3VecEnv:
+    """The task's native vector env as an SB3 ``VecEnv`` (copy i seeded with ``seed + i``)."""
+    import envs  # noqa: F401  (registers the suite)
+
+    vector_env = gym.make_vec(
+        env_id,
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=AutoresetMode.SAME_STEP,
+        **(env_kwargs or {}),
+    )
+    venv = SB3VecEnv(vector_env)
+    if seed is not None:
+        venv.seed(seed)
+    return venv

@@ -1,0 +1,248 @@
+"""The point-mass environments: API conformance, reward bookkeeping, exact dynamics, bad input."""
+
+from __future__ import annotations
+
+import inspect
+import re
+import subprocess
+import sys
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import envs
+from envs.analytic import chain_integrator, discrete_min_jerk_cost
+from envs.point_reach import PointReachEnv
+
+POINT_IDS = envs.POINT_ENV_IDS
+SEED_OPTIONS = {"start": [0.0], "target": [0.1], "duration": 0.5}
+
+
+@pytest.mark.parametrize("env_id", POINT_IDS)
+def test_gymnasium_and_sb3_checkers_pass_without_warnings(env_id):
+    env = gym.make(env_id)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        gym_check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=True)
+    assert [str(w.message) for w in caught] == []
+
+
+@pytest.mark.parametrize("env_id", POINT_IDS)
+def test_seeded_reset_is_reproducible(env_id):
+    def rollout(seed):
+        env = gym.make(env_id)
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(1)
+        out = [obs]
+        for _ in range(120):
+            obs, reward, terminated, truncated, _ = env.step(
+                rng.uniform(-1, 1, env.action_space.shape)
+            )
+            out.append(np.append(obs, reward))
+            if terminated or truncated:
+                out.append(env.reset()[0])
+        return np.concatenate(out)
+
+    np.testing.assert_array_equal(rollout(3), rollout(3))
+    assert not np.array_equal(rollout(3), rollout(4))
+
+
+@pytest.mark.parametrize("env_id", POINT_IDS)
+def test_reward_is_the_sum_of_its_named_terms(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    terms = ("reward_jerk", "reward_terminal", "reward_progress")
+    for _ in range(50):
+        _, reward, terminated, _, info = env.step(rng.uniform(-1.2, 1.2, env.action_space.shape))
+        assert reward == sum(info[name] for name in terms)
+        assert info["jerk_cost"] >= 0
+    assert terminated
+
+
+def test_return_in_metrics_is_the_sum_of_rewards():
+    env = gym.make("MinJerk/PointReach2D-v0")
+    env.reset(seed=5)
+    total, done = 0.0, False
+    rng = np.random.default_rng(2)
+    while not done:
+        _, reward, done, _, info = env.step(rng.uniform(-0.5, 0.5, 2))
+        total += reward
+    assert info["metrics"]["return"] == pytest.approx(total, rel=1e-12)
+
+
+def test_docstring_defaults_match_the_signature():
+    doc = PointReachEnv.__doc__.split("## Arguments")[1].split("## Version History")[0]
+    signature = inspect.signature(PointReachEnv.__init__)
+    documented = dict(re.findall(r"``(\w+)=([^`]+)``", doc))
+    assert documented, "the docstring documents no defaults"
+    for name, parameter in signature.parameters.items():
+        if name == "self":
+            continue
+        assert name in documented, f"{name} is not documented with its default"
+        assert documented[name] == repr(parameter.default), name
+
+
+def test_exact_dynamics_of_the_chain():
+    env = PointReachEnv(dim=1)
+    obs, info = env.reset(seed=0, options=SEED_OPTIONS)
+    phi, gamma = chain_integrator(3, 0.01)
+    state = np.array([0.0, 0.0, 0.0])
+    scale = 2.0 * 60 * 0.1 / 0.5**3  # action 1 = action_scale * 60 A / D^3
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        action = rng.uniform(-1, 1, 1)
+        obs, _, _, _, info = env.step(action)
+        jerk = float(action[0]) * scale
+        state = phi @ state + gamma * jerk
+        assert info["jerk_cost"] == pytest.approx(jerk**2 * 0.01, rel=1e-14)
+    expected = (state - np.array([0.1, 0, 0])) * np.array([1, 0.5, 0.25]) / 0.1
+    np.testing.assert_allclose(obs[:3], expected, rtol=1e-6, atol=1e-7)  # float32 observation
+
+
+def test_seed_example_is_one_reset_call():
+    env = gym.make("MinJerk/PointReach1D-v0")
+    obs, info = env.reset(seed=0, options=SEED_OPTIONS)
+    assert info["amplitude"] == pytest.approx(0.1)
+    assert info["duration"] == 0.5
+    np.testing.assert_array_equal(obs, np.array([-1, 0, 0, 1, 0.02], dtype=np.float32))
+
+
+def test_clipping_is_counted_and_non_finite_actions_raise():
+    env = gym.make("MinJerk/PointReach2D-v0")
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([3.0, -0.2]))
+    assert info["clipped_actions"] == 1
+    for bad in (np.array([np.nan, 0.0]), np.array([0.0, np.inf])):
+        with pytest.raises(ValueError, match="action must be finite"):
+            env.step(bad)
+
+
+def test_observations_stay_in_bounds_under_extreme_actions():
+    for env_id in POINT_IDS:
+        env = gym.make(env_id)
+        space = env.observation_space
+        for seed in range(5):
+            obs, _ = env.reset(seed=seed)
+            sign = np.where(
+                np.random.default_rng(seed).random(env.action_space.shape) < 0.5, -1.0, 1.0
+            )
+            done = False
+            while not done:
+                obs, _, done, _, _ = env.step(sign)  # bang-bang: the largest excursion
+                assert space.contains(obs), (env_id, obs)
+
+
+def test_target_jump_is_reported_in_info():
+    env = gym.make("MinJerk/PointReach2D-TargetJump-v0")
+    obs, _ = env.reset(seed=1)
+    jumped_at, done, k = None, False, 0
+    while not done:
+        obs_before = obs
+        obs, _, done, _, info = env.step(np.zeros(2))
+        k += 1
+        if info["target_jumped"]:
+            jumped_at = k
+            assert not np.allclose(obs[:2], obs_before[:2], atol=1e-3)  # the target moved
+    assert jumped_at is not None
+    assert info["metrics"]["jump_time"] == pytest.approx(jumped_at * 0.01)
+    window = np.array([0.1, 0.4]) * 0.5
+    assert window[0] - 0.01 <= info["metrics"]["jump_time"] <= window[1] + 0.01
+
+
+def test_episode_ends_at_the_duration():
+    env = gym.make("MinJerk/PointReach3D-v0")
+    env.reset(seed=0, options={"duration": 0.3})
+    steps = 0
+    done = False
+    while not done:
+        _, _, done, truncated, info = env.step(np.zeros(3))
+        steps += 1
+        assert not truncated
+    assert steps == 30
+    assert info["metrics"]["duration"] == pytest.approx(0.3)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(3))
+
+
+def test_the_discrete_bound_on_the_seed_example_by_hand():
+    # The env's own jerk integral for the exact discrete plan: see test_point_agents for agents.
+    bound = float(discrete_min_jerk_cost(0.1, 0.5, 50))
+    assert bound / 230.4 == pytest.approx(1.002003, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"dim": 4}, r"dim must be an integer in 1\.\.3"),
+        ({"dim": 0}, r"dim must be an integer in 1\.\.3"),
+        ({"duration_range": (-0.5, 0.5)}, "duration_range"),
+        ({"duration_range": (0.5, 0.4)}, "duration_range must have min <= max"),
+        ({"duration_range": (0.505, 0.505)}, "whole number of control steps"),
+        ({"cost_order": 1}, r"cost_order must be an integer in 2\.\.6"),
+        ({"cost_order": 7}, r"cost_order must be an integer in 2\.\.6"),
+        ({"cost_weight": -1.0}, "cost_weight must be >= 0"),
+        ({"terminal_weight": -0.1}, "terminal_weight must be >= 0"),
+        ({"progress_weight": float("nan")}, "progress_weight must be a finite real number"),
+        ({"amplitude_range": (0.3, 0.05)}, "amplitude_range must have min <= max"),
+        ({"amplitude_range": (0.0, 0.05)}, "amplitude_range must have min > 0"),
+        ({"control_step": 0.0}, "control_step must be > 0"),
+        ({"action_scale": -2.0}, "action_scale must be > 0"),
+        ({"dim": 1, "target_jump": True}, "target_jump needs dim 2 or 3"),
+        ({"cost_order": 4, "perturbation": True}, "perturbation needs cost_order 3"),
+        ({"render_mode": "human"}, "render_mode must be None"),
+    ],
+)
+@pytest.mark.filterwarnings("ignore:.*render_mode:UserWarning")
+def test_bad_kwargs_raise_value_error_naming_the_parameter(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("MinJerk/PointReach2D-v0", **kwargs)
+
+
+def test_unknown_kwarg_is_a_type_error():
+    with pytest.raises(TypeError):
+        gym.make("MinJerk/PointReach2D-v0", not_a_parameter=1)
+
+
+@pytest.mark.parametrize(
+    "options,match",
+    [
+        ({"duration": -1.0}, r"options\['duration'\] must be > 0"),
+        ({"duration": 0.505}, "whole number of control steps"),
+        ({"start": [np.nan, 0.0]}, r"options\['start'\] must be finite"),
+        ({"start": [0.0, 0.0], "target": [0.0, 0.0]}, "must differ"),
+        ({"speed": 1.0}, "options may hold"),
+    ],
+)
+def test_bad_options_raise(options, match):
+    env = gym.make("MinJerk/PointReach2D-v0")
+    with pytest.raises(ValueError, match=match):
+        env.reset(seed=0, options=options)
+
+
+def test_ids_are_registered_once_and_import_is_light():
+    from envs.registration import register_suite
+
+    before = len(gym.registry)
+    register_suite()
+    assert len(gym.registry) == before
+    code = "import sys, envs; assert 'torch' not in sys.modules and 'mujoco' not in sys.modules"
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("order,name", [(2, "acceleration"), (4, "snap")])
+def test_other_orders_name_their_cost(order, name):
+    env = gym.make("MinJerk/PointReach1D-v0", cost_order=order)
+    obs, _ = env.reset(seed=0, options=SEED_OPTIONS)
+    assert obs.shape == (order + 2,)
+    done = False
+    while not done:
+        _, reward, done, _, info = env.step(np.array([0.1]))
+        assert reward == info[f"reward_{name}"] + info["reward_terminal"] + info["reward_progress"]
+        assert f"{name}_cost" in info
+    assert f"{name}_ratio" in info["metrics"] and "jerk_ratio" not in info["metrics"]

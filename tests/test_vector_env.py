@@ -1,0 +1,89 @@
+"""The native vector env agrees with the single env; the SB3 adapter trains."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import envs
+from agents.vec_env import make_sb3_vec_env
+
+COPIES = 4
+
+
+def singles_and_vector(env_id, seed, mode=AutoresetMode.NEXT_STEP):
+    vector = gym.make_vec(
+        env_id, num_envs=COPIES, vectorization_mode="vector_entry_point", autoreset_mode=mode
+    )
+    singles = [gym.make(env_id) for _ in range(COPIES)]
+    vector_obs, _ = vector.reset(seed=seed)
+    single_obs = [env.reset(seed=seed + i)[0] for i, env in enumerate(singles)]
+    return vector, singles, vector_obs, np.stack(single_obs)
+
+
+@pytest.mark.parametrize("env_id", envs.POINT_ENV_IDS)
+def test_vector_and_single_env_agree_step_by_step(env_id):
+    vector, singles, vector_obs, single_obs = singles_and_vector(env_id, 10)
+    np.testing.assert_array_equal(vector_obs, single_obs)
+    rng = np.random.default_rng(0)
+    ended = [False] * COPIES
+    for _ in range(130):  # over two episode boundaries
+        actions = rng.uniform(-1.1, 1.1, (COPIES,) + vector.single_action_space.shape)
+        obs, rewards, terminations, truncations, infos = vector.step(actions)
+        for i, env in enumerate(singles):
+            if ended[i]:  # NEXT_STEP autoreset: this step resets the copy
+                expected_obs, _ = env.reset()
+                expected = (expected_obs, 0.0, False)
+                ended[i] = False
+            else:
+                expected_obs, reward, terminated, _, info = env.step(actions[i])
+                expected = (expected_obs, reward, terminated)
+                ended[i] = terminated
+                if terminated:
+                    for key in ("jerk_cost", "endpoint_error", "jerk_ratio", "sparc", "return"):
+                        assert infos["metrics"][key][i] == pytest.approx(
+                            info["metrics"][key], rel=1e-9, abs=1e-12
+                        )
+            np.testing.assert_allclose(obs[i], expected[0], rtol=1e-6, atol=1e-6)
+            # Same arithmetic up to the order of floating-point operations.
+            assert rewards[i] == pytest.approx(expected[1], rel=1e-9, abs=1e-12)
+            assert terminations[i] == expected[2]
+        assert not truncations.any()
+
+
+def test_same_step_autoreset_reports_the_final_observation():
+    vector, singles, _, _ = singles_and_vector(
+        "MinJerk/PointReach2D-v0", 0, AutoresetMode.SAME_STEP
+    )
+    actions = np.zeros((COPIES, 2))
+    for _ in range(49):
+        vector.step(actions)
+    obs, _, terminations, _, infos = vector.step(actions)
+    assert terminations.all()
+    for i, env in enumerate(singles):
+        for _ in range(49):
+            env.step(actions[i])
+        final, *_ = env.step(actions[i])
+        np.testing.assert_allclose(infos["final_obs"][i], final, rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(obs[i], env.reset()[0], rtol=1e-6, atol=1e-6)
+
+
+def test_sb3_adapter_reproduces_the_single_env_and_trains():
+    from stable_baselines3 import PPO
+
+    venv = make_sb3_vec_env("MinJerk/PointReach1D-v0", num_envs=2, seed=7)
+    obs = venv.reset()
+    single = gym.make("MinJerk/PointReach1D-v0")
+    np.testing.assert_array_equal(obs[1], single.reset(seed=8)[0])
+    for _ in range(50):
+        obs, rewards, dones, infos = venv.step(np.zeros((2, 1)))
+    assert dones.all()
+    assert set(infos[0]) >= {"terminal_observation", "metrics", "episode"}
+    assert infos[0]["metrics"]["endpoint_error"] == pytest.approx(infos[0]["metrics"]["amplitude"])
+    model = PPO(
+        "MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, policy_kwargs={"net_arch": [8]}
+    )
+    model.learn(256)
+    assert model.num_timesteps >= 256
