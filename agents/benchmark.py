@@ -1,0 +1,189 @@
+"""The benchmark's jobs: (task, agent, seed, episodes) -> a result file, run locally or on Slurm.
+
+A job is a pure function of its fields; its result is written atomically to
+``<out>/jobs/<task>__<agent>__s<seed>__n<episodes>.json`` (trajectories beside it as ``.npz``,
+written first), so a rerun skips jobs whose JSON exists and a killed job leaves nothing.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from agents.io import atomic_write, atomic_write_json
+
+LAUNCHERS = ("local", "submitit")
+
+
+@dataclass(frozen=True)
+class Job:
+    """One evaluation: ``agent`` on ``episodes`` episodes of ``env_id`` from ``seed``."""
+
+    env_id: str
+    agent: str
+    seed: int
+    episodes: int
+    model: str | None = None
+    gym_packages: tuple[str, ...] = ()
+
+    @property
+    def stem(self) -> str:
+        task = self.env_id.split("/")[-1]
+        return f"{task}__{self.agent}__s{self.seed}__n{self.episodes}"
+
+    def result_path(self, out_dir: Path) -> Path:
+        return Path(out_dir) / "jobs" / f"{self.stem}.json"
+
+    def trajectories_path(self, out_dir: Path) -> Path:
+        return Path(out_dir) / "jobs" / f"{self.stem}.npz"
+
+
+def import_packages(packages: Iterable[str]) -> list[str]:
+    """Import ``envs`` and extra modules that register tasks; return the ids they added."""
+    import envs  # noqa: F401  (registers the suite)
+
+    before = set(gym.registry)
+    for name in packages:
+        importlib.import_module(name)
+    return sorted(set(gym.registry) - before)
+
+
+def reference_model(env_id: str, root: Path | None = None) -> Path | None:
+    """The shipped PPO policy folder of a task, if there is one (``models/<task>/``)."""
+    base = Path(root) if root is not None else Path(__file__).resolve().parents[1] / "models"
+    folder = base / env_id.split("/")[-1]
+    return folder if (folder / "model.zip").exists() else None
+
+
+def plan_jobs(
+    env_ids: Sequence[str],
+    episodes: int,
+    seed: int,
+    agent_names: Sequence[str] | None = None,
+    gym_packages: Sequence[str] = (),
+) -> list[Job]:
+    """Every agent that applies to every task (``ppo`` where a reference policy exists)."""
+    from agents.registry import agents_for
+
+    import_packages(gym_packages)
+    jobs = []
+    for env_id in env_ids:
+        for name in agents_for(env_id):
+            if agent_names is not None and name not in agent_names:
+                continue
+            model = None
+            if name == "ppo":
+                folder = reference_model(env_id)
+                if folder is None:
+                    continue
+                model = str(folder)
+            jobs.append(Job(env_id, name, seed, episodes, model, tuple(gym_packages)))
+    return jobs
+
+
+def run_job(job: Job, out_dir: str | Path) -> str:
+    """Evaluate one job and write its result files; returns the JSON path."""
+    import agents
+    from agents.evaluation import evaluate
+
+    import_packages(job.gym_packages)
+    kwargs = {"model": job.model} if job.model else {}
+    agent = agents.make(job.agent, job.env_id, **kwargs)
+    result = evaluate(agent, job.env_id, job.episodes, job.seed, agent_name=job.agent)
+    out_dir = Path(out_dir)
+    if result.trajectories:
+        atomic_write(
+            job.trajectories_path(out_dir),
+            lambda file: np.savez_compressed(file, **result.trajectories),
+            mode="wb",
+        )
+    data = result.to_json()
+    data["job"] = asdict(job)
+    atomic_write_json(job.result_path(out_dir), data)
+    return str(job.result_path(out_dir))
+
+
+def _run_job_args(args: tuple[Job, str]) -> str:
+    return run_job(*args)
+
+
+def run_jobs(
+    jobs: Sequence[Job],
+    out_dir: str | Path,
+    launcher: str = "local",
+    force: bool = False,
+    workers: int = 2,
+    submitit_options: dict[str, Any] | None = None,
+    progress: bool = True,
+) -> tuple[list[Job], list[Job]]:
+    """Run the jobs whose result is missing (all with ``force``); returns (ran, skipped)."""
+    if launcher not in LAUNCHERS:
+        raise ValueError(f"launcher must be one of {list(LAUNCHERS)}, got {launcher!r}")
+    out_dir = Path(out_dir)
+    todo = [job for job in jobs if force or not job.result_path(out_dir).exists()]
+    skipped = [job for job in jobs if job not in todo]
+    if not todo:
+        return [], skipped
+    bar = _progress_bar(len(todo), progress)
+    if launcher == "local":
+        if workers <= 1:
+            for job in todo:
+                run_job(job, out_dir)
+                bar.update(1)
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = [pool.submit(run_job, job, str(out_dir)) for job in todo]
+                for future in as_completed(futures):
+                    future.result()
+                    bar.update(1)
+    else:
+        _run_submitit(todo, out_dir, submitit_options or {}, bar)
+    bar.close()
+    return todo, skipped
+
+
+def _run_submitit(jobs: Sequence[Job], out_dir: Path, options: dict[str, Any], bar) -> None:
+    try:
+        import submitit
+    except ImportError as error:  # pragma: no cover - depends on the extra
+        raise RuntimeError(
+            "--launcher submitit needs the cluster extra: pip install 'minjerk-bench[cluster]'"
+        ) from error
+    options = dict(options)
+    cluster = options.pop("cluster", None)
+    executor = submitit.AutoExecutor(folder=str(out_dir / "submitit"), cluster=cluster)
+    executor.update_parameters(**options)
+    submitted = executor.map_array(run_job, list(jobs), [str(out_dir)] * len(jobs))
+    for job in submitted:
+        job.result()
+        bar.update(1)
+
+
+class _NoBar:
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress_bar(total: int, enabled: bool):
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="benchmark jobs", unit="job")
+
+
+def load_results(jobs: Sequence[Job], out_dir: str | Path) -> list[dict[str, Any]]:
+    """The result JSON of each job (in job order)."""
+    import json
+
+    return [json.loads(job.result_path(Path(out_dir)).read_text()) for job in jobs]
