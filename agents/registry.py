@@ -31,27 +31,64 @@ def _task_config(env: Any) -> Any:
 
         made = gym.make(env)
         try:
-            return made.unwrapped.config
+            return getattr(made.unwrapped, "config", None) or _ActionSpaceOnly(made.action_space)
         finally:
             made.close()
     base = getattr(env, "unwrapped", env)
     config = getattr(base, "config", None)
     if config is None:
-        raise ValueError(f"env must be a minjerk-bench environment or id, got {env!r}")
+        space = getattr(base, "single_action_space", None) or getattr(base, "action_space", None)
+        if space is None:
+            raise ValueError(f"env must be a Gymnasium environment or id, got {env!r}")
+        return _ActionSpaceOnly(space)
     return config
 
 
-def _is_point(config: Any) -> bool:
+class _ActionSpaceOnly:
+    """What is known of a task outside the suite's families: its action space."""
+
+    def __init__(self, action_space: gym.spaces.Space):
+        self.action_space = action_space
+
+
+class ZeroActionAgent:
+    """``zero`` for any Box-action task: the action that does nothing (zeros)."""
+
+    name = "zero"
+
+    def __init__(self, config: _ActionSpaceOnly):
+        self.shape = config.action_space.shape
+        self.dtype = config.action_space.dtype
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        observation = np.asarray(observation)
+        batch = observation.shape[:-1] if observation.ndim > 1 else ()
+        return np.zeros(batch + self.shape, dtype=self.dtype), state
+
+
+def _family(config: Any) -> str:
+    """``point``, ``arm`` or ``other``: which baselines know how to drive the task."""
     from envs.point_reach import PointReachConfig
 
-    return isinstance(config, PointReachConfig)
+    if isinstance(config, PointReachConfig):
+        return "point"
+    if type(config).__name__ == "ArmReachConfig":  # no import: that would load MuJoCo
+        return "arm"
+    return "other"
 
 
 def agents_for(env: Any) -> tuple[str, ...]:
-    """The agent names that apply to a task (``optimal`` is defined for the point mass only)."""
-    config = _task_config(env)
-    names = AGENT_NAMES if _is_point(config) else tuple(n for n in AGENT_NAMES if n != "optimal")
-    return names
+    """The agent names that apply to a task.
+
+    ``optimal`` is defined for the point mass only; tasks of other families (a user's new
+    environment) get ``zero`` and ``ppo``.
+    """
+    family = _family(_task_config(env))
+    if family == "point":
+        return AGENT_NAMES
+    if family == "arm":
+        return tuple(n for n in AGENT_NAMES if n != "optimal")
+    return ("ppo", "zero")
 
 
 def make(name: str, env: Any, **kwargs: Any) -> Agent:
@@ -66,10 +103,13 @@ def make(name: str, env: Any, **kwargs: Any) -> Agent:
 
         env_id = env if isinstance(env, str) else getattr(getattr(env, "spec", None), "id", None)
         return PPOAgent.load(kwargs.pop("model", None), env_id=env_id, **kwargs)
-    if _is_point(config):
+    family = _family(config)
+    if family == "point":
         from agents.point_baselines import POINT_AGENTS as table
-    else:
+    elif family == "arm":
         from agents.arm_baselines import ARM_AGENTS as table
+    else:
+        table = {"zero": ZeroActionAgent}
     if name not in table:
         valid = sorted(set(table) | {"ppo"})
         raise ValueError(f"agent must be one of {valid}, got {name!r}")

@@ -152,3 +152,12 @@ def test_make_accepts_ids_and_rejects_unknown_names():
     with pytest.raises(ValueError, match="agent must be one of"):
         agents.make("not_an_agent", "MinJerk/PointReach2D-v0")
     assert "optimal" in agents.agents_for("MinJerk/PointReach1D-v0")
+
+
+def test_tasks_outside_the_suite_get_a_generic_zero_agent():
+    env = gym.make("Pendulum-v1")
+    assert agents.agents_for(env) == ("ppo", "zero")
+    action, _ = agents.make("zero", env).predict(env.reset(seed=0)[0])
+    assert action.shape == (1,) and not action.any()
+    with pytest.raises(ValueError, match="agent must be one of"):
+        agents.make("feedback", env)
