@@ -77,6 +77,33 @@ def _cost_key(summary: dict[str, Any], metric: str) -> str:
     return metric
 
 
+def summary_table(results: Sequence[dict[str, Any]]) -> list[str]:
+    """One row per task, one column per agent: jerk / J*, endpoint error (mm) and success."""
+    tasks = list(dict.fromkeys(r["env"] for r in results))
+    present = [a for a in AGENT_ORDER if any(r["agent"] == a for r in results)]
+    lines = [
+        "| task | " + " | ".join(present) + " |",
+        "|---" * (len(present) + 1) + "|",
+    ]
+    for task in tasks:
+        cells = []
+        for agent in present:
+            match = [r for r in results if r["env"] == task and r["agent"] == agent]
+            if not match:
+                cells.append("")
+                continue
+            summary = match[0]["summary"]
+            ratio = _number(summary.get(_cost_key(summary, "jerk_ratio"), {}).get("mean"))
+            error = _number(summary.get("endpoint_error", {}).get("mean")) * 1e3
+            success = _number(summary.get("success", {}).get("mean"))
+            cells.append(f"{ratio:.3f} / {error:.2g} mm / {success:.0%}")
+        lines.append(f"| {task.split('/')[-1]} | " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append("Cells: mean jerk cost / J* (the order's analogue where the task scores another")
+    lines.append("derivative), mean endpoint error, success rate.")
+    return lines
+
+
 def write_tables(results: Sequence[dict[str, Any]], out_dir: Path) -> dict[str, Path]:
     """``benchmark.md``, ``benchmark.csv`` and ``benchmark.json`` from the job results."""
     out_dir = Path(out_dir)
@@ -119,8 +146,11 @@ def write_tables(results: Sequence[dict[str, Any]], out_dir: Path) -> dict[str, 
                     ]
                 )
         lines.append("")
+    compact = summary_table(results)
+    lines[6:6] = ["## Summary", "", *compact, ""]
     paths = {
         "md": atomic_write_text(out_dir / "benchmark.md", "\n".join(lines)),
+        "summary": atomic_write_text(out_dir / "summary.md", "\n".join(compact) + "\n"),
     }
     buffer = io.StringIO()
     writer = csv.writer(buffer)
