@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import gymnasium as gym
 
+from envs.arm_reach import MAX_STEPS as ARM_MAX_STEPS
 from envs.point_reach import MAX_STEPS
 
 NAMESPACE = "MinJerk"
 _POINT = "envs.point_reach:PointReachEnv"
 _POINT_VECTOR = "envs.point_reach_vector:PointReachVectorEnv"
+_ARM = "envs.arm_reach:ArmReachEnv"
 
 #: id -> kwargs of the point-mass tasks. The variants need a wider action range: the feedback
 #: correction after a jump or a push is several times the nominal peak jerk.
@@ -20,8 +22,16 @@ POINT_TASKS: dict[str, dict] = {
     "PointReach2D-Perturbed-v0": {"dim": 2, "perturbation": True, "action_scale": 4.0},
 }
 
+#: id -> kwargs of the arm tasks (MuJoCo is imported only when one is made).
+ARM_TASKS: dict[str, dict] = {
+    "ArmReach-v0": {},
+    "ArmReach-TargetJump-v0": {"target_jump": True},
+    "ArmReach-Perturbed-v0": {"perturbation": True},
+}
+
 POINT_ENV_IDS = tuple(f"{NAMESPACE}/{name}" for name in POINT_TASKS)
-ENV_IDS = POINT_ENV_IDS
+ARM_ENV_IDS = tuple(f"{NAMESPACE}/{name}" for name in ARM_TASKS)
+ENV_IDS = POINT_ENV_IDS + ARM_ENV_IDS
 
 
 def register_suite() -> None:
@@ -35,5 +45,15 @@ def register_suite() -> None:
             entry_point=_POINT,
             vector_entry_point=_POINT_VECTOR,
             max_episode_steps=MAX_STEPS,
+            kwargs=dict(kwargs),
+        )
+    for name, kwargs in ARM_TASKS.items():
+        env_id = f"{NAMESPACE}/{name}"
+        if env_id in gym.registry:
+            continue
+        gym.register(
+            id=env_id,
+            entry_point=_ARM,
+            max_episode_steps=ARM_MAX_STEPS,
             kwargs=dict(kwargs),
         )

@@ -1,0 +1,225 @@
+"""Baseline agents of the arm tasks: ``min_jerk``, ``feedback`` and ``zero``.
+
+They drive the real arm from observations and the model file alone (never the environment's
+state). Each control step follows one pipeline (SCIENCE.md sections 1, 3 and 5):
+
+1. plan the hand in Cartesian space: the straight minimum-jerk reach (``min_jerk``, planned once
+   from the first observation) or the discrete stable Hoff-Arbib law re-planned from the
+   observed hand state at every step (``feedback``, :func:`agents.controllers.replanning_control`);
+   either gives the hand's position, velocity and acceleration wanted at the next control step;
+2. map them to joint angles, velocities and accelerations by the arm's inverse kinematics
+   (:func:`envs.arm_model.inverse_kinematics` and the Jacobian);
+3. compute the joint torques by the two-link inverse dynamics
+   (:func:`envs.arm_model.inverse_dynamics`, with the model file's damping) and add joint-space
+   feedback (below), divided by the model file's peak torques: the activations wanted;
+4. invert the activation filter: with the command held over the step h, the filter
+   ``tau d(act)/dt = ctrl - act`` lands exactly on ``act'`` from ``act`` when
+   ``ctrl = (act' - d act) / (1 - d)``, d = exp(-h / tau) (tau read from the model file).
+
+Joint-space feedback: ``min_jerk`` adds ``M(q) (kp (q_plan - q) + kd (qd_plan - qd))`` to the
+planned torque, with ``kp = omega^2``, ``kd = 2 omega`` (critically damped, omega
+``TRACKING_BANDWIDTH`` rad/s), which keeps the arm on its planned joint path against the small
+errors of holding the command over each step (and against pushes, which it rejects in joint
+space). ``feedback`` re-plans from the observed state every step, so its plan starts where the
+arm is and its tracking error at the current step is zero by construction: its feedback is
+the re-planning itself (on the hand's position, velocity and acceleration).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from agents.controllers import replanning_control
+from envs import arm_model as am
+from envs.analytic import chain_integrator, min_jerk
+from envs.arm_reach import ArmObservation, ArmReachConfig, decode_observation
+
+#: Bandwidth (rad/s) of the joint-space tracking feedback of ``min_jerk``.
+TRACKING_BANDWIDTH = 20.0
+
+
+class ArmAgent:
+    """Common part: decode observations, joint targets to commands, SB3's ``predict``."""
+
+    name = "base"
+
+    def __init__(self, config: ArmReachConfig):
+        import mujoco
+
+        self.config = config
+        model = mujoco.MjModel.from_xml_path(config.model_path)
+        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in am.ACTUATOR_NAMES]
+        joints = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in am.JOINT_NAMES]
+        self.max_torque = am.max_torque(model)  # N m at act = 1
+        self.time_constant = model.actuator_dynprm[ids, 0].copy()  # s
+        self.damping = float(model.dof_damping[model.jnt_dofadr[joints]].mean())  # N m s/rad
+        self.step = config.control_step
+        self.decay = np.exp(-self.step / self.time_constant)  # filter factor over one step
+        self.kp = TRACKING_BANDWIDTH**2
+        self.kd = 2.0 * TRACKING_BANDWIDTH
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """SB3's interface: actions for one observation (15,) or a batch (B, 15)."""
+        observation = np.asarray(observation)
+        single = observation.ndim == 1
+        decoded = decode_observation(self.config, observation)
+        if episode_start is not None:
+            episode_start = np.atleast_1d(np.asarray(episode_start, dtype=bool))
+        wanted = self.activation_targets(decoded, episode_start)
+        command = (wanted - self.decay * decoded.activation) / (1.0 - self.decay)
+        actions = np.clip(command, -1.0, 1.0)
+        return (actions[0] if single else actions), state
+
+    def activation_targets(self, obs: ArmObservation, episode_start) -> np.ndarray:
+        """Activations (B, 2) wanted at the end of the coming control step."""
+        raise NotImplementedError
+
+    # ---- shared pieces ---------------------------------------------------------------------
+
+    def joint_targets(self, q_now, hand, hand_vel, hand_acc):
+        """(q, qd, qdd) that put the hand at (hand, hand_vel, hand_acc); rows (B, 2).
+
+        Inverse kinematics in closed form (the elbow-flexed branch); a row whose point lies out
+        of reach takes one Newton step from the current posture instead.
+        """
+        try:
+            q = am.inverse_kinematics(hand)
+        except ValueError:
+            q = np.empty_like(hand)
+            for i in range(len(hand)):
+                try:
+                    q[i] = am.inverse_kinematics(hand[i])
+                except ValueError:
+                    gap = hand[i] - am.forward_kinematics(q_now[i])
+                    q[i] = (
+                        q_now[i] + np.linalg.lstsq(am.hand_jacobian(q_now[i]), gap, rcond=None)[0]
+                    )
+        qd = am.joint_velocity_from_hand(q, hand_vel)
+        qdd = am.joint_acceleration_from_hand(q, qd, hand_acc)
+        return q, qd, qdd
+
+    def torque_to_activation(self, q, qd, qdd) -> np.ndarray:
+        return am.inverse_dynamics(q, qd, qdd, damping=self.damping) / self.max_torque
+
+    def tracking_torque(self, q, qd, q_ref, qd_ref) -> np.ndarray:
+        """M(q) (kp (q_ref - q) + kd (qd_ref - qd)) (N m), rows (B, 2)."""
+        correction = self.kp * (q_ref - q) + self.kd * (qd_ref - qd)
+        return np.einsum("bij,bj->bi", am.mass_matrix(q), correction)
+
+
+class ZeroAgent(ArmAgent):
+    """Commands nothing: the arm stays at rest at the start (the floor of the score)."""
+
+    name = "zero"
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        observation = np.asarray(observation)
+        actions = np.zeros(observation.shape[:-1] + (2,))
+        return actions, state
+
+
+class MinJerkAgent(ArmAgent):
+    """The straight minimum-jerk hand reach, planned from the first observation, tracked.
+
+    At an episode's first step (time to go 1, or ``episode_start``) it plans the hand path
+    x(t) = x_i + (x_f - x_i)(10 s^3 - 15 s^4 + 6 s^5) from the observed hand position to the
+    observed target over the episode's duration, maps it to joints (inverse kinematics) and
+    torques (inverse dynamics) at every control step, and then plays it back, tracking its joint
+    path with feedback. It is the seed's feed-forward controller: it does not see target jumps.
+    """
+
+    name = "min_jerk"
+
+    def __init__(self, config: ArmReachConfig):
+        super().__init__(config)
+        self._plans: dict[int, dict[str, np.ndarray]] = {}
+
+    def plan(self, q: np.ndarray, hand_error: np.ndarray, steps: int) -> dict[str, np.ndarray]:
+        """Joint path and activations at control steps 0..N (+ the hold) of one reach."""
+        start = am.forward_kinematics(q)
+        target = start - hand_error
+        duration = steps * self.step
+        t = self.step * np.arange(steps + self.config.hold_steps + 2)
+        pos, vel, acc, _ = min_jerk(start, target, duration, t)
+        joint_q, joint_qd, joint_qdd = self.joint_targets(
+            np.broadcast_to(q, pos.shape), pos, vel, acc
+        )
+        return {
+            "q": joint_q,
+            "qd": joint_qd,
+            "act": self.torque_to_activation(joint_q, joint_qd, joint_qdd),
+        }
+
+    def activation_targets(self, obs, episode_start):
+        rows = len(obs.steps)
+        out = np.zeros((rows, 2))
+        for i in range(rows):
+            first = obs.steps_left[i] == obs.steps[i]
+            if episode_start is not None and episode_start[i % len(episode_start)]:
+                first = True
+            if first or i not in self._plans:
+                self._plans[i] = self.plan(obs.joint_angle[i], obs.hand_error[i], int(obs.steps[i]))
+            plan = self._plans[i]
+            last = len(plan["q"]) - 1
+            k = min(int(obs.steps[i] - obs.steps_left[i]), last)
+            feedback = self.tracking_torque(
+                obs.joint_angle[i : i + 1],
+                obs.joint_velocity[i : i + 1],
+                plan["q"][k : k + 1],
+                plan["qd"][k : k + 1],
+            )[0]
+            out[i] = plan["act"][min(k + 1, last)] + feedback / self.max_torque
+        return out
+
+
+class FeedbackAgent(ArmAgent):
+    """Hoff & Arbib's law in its exact discrete form, re-planned from every observed hand state.
+
+    Each step takes the hand's observed position, velocity and acceleration relative to the
+    current target, applies the first jerk of the least-cost piecewise-constant plan that lands
+    at rest on the target when the movement time runs out, and commands the hand state that
+    jerk gives at the next step (through inverse kinematics, inverse dynamics and the inverted
+    filter). It follows target jumps and recovers from pushes. In a hold after the movement it
+    holds the target with the joint-space feedback of ``min_jerk``.
+    """
+
+    name = "feedback"
+
+    def __init__(self, config: ArmReachConfig):
+        super().__init__(config)
+        self.phi, self.gamma = chain_integrator(3, self.step)
+
+    def activation_targets(self, obs, episode_start):
+        rows = len(obs.steps)
+        target = am.forward_kinematics(obs.joint_angle) - obs.hand_error
+        state = np.stack([obs.hand_error, obs.hand_velocity, obs.hand_acceleration])  # (3, B, 2)
+        moving = obs.steps_left >= 1
+        jerk = np.zeros((rows, 2))
+        for left in np.unique(obs.steps_left[moving]):
+            chosen = obs.steps_left == left
+            jerk[chosen] = replanning_control(3, state[:, chosen], 0.0, self.step, int(left))
+        # The hand state the jerk gives after one step (exact for the chain of integrators).
+        following = np.einsum("ij,jbd->ibd", self.phi, state) + self.gamma[:, None, None] * jerk
+        following[:, ~moving] = 0.0  # in the hold: at rest on the target
+        q, qd, qdd = self.joint_targets(
+            obs.joint_angle, target + following[0], following[1], following[2]
+        )
+        wanted = self.torque_to_activation(q, qd, qdd)
+        if np.any(~moving):
+            hold = ~moving
+            feedback = self.tracking_torque(
+                obs.joint_angle[hold], obs.joint_velocity[hold], q[hold], np.zeros_like(q[hold])
+            )
+            wanted[hold] += feedback / self.max_torque
+        return wanted
+
+
+ARM_AGENTS = {cls.name: cls for cls in (MinJerkAgent, FeedbackAgent, ZeroAgent)}

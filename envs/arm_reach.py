@@ -1,0 +1,1411 @@
+"""Two-joint arm reaching in MuJoCo, scored by the jerk of the hand (SCIENCE.md sections 4-5).
+
+The arm is ``envs/assets/arm26.xml`` (constants and closed-form kinematics and dynamics in
+:mod:`envs.arm_model`); the reward terms, their weights and the episode draws are those of every
+task of the suite (:mod:`envs.reaching`), and the episode metrics those of
+:func:`envs.metrics.movement_metrics`.
+
+MuJoCo is imported when the first :class:`ArmReachEnv` is built, not when this module is
+imported (``import envs`` registers the ids without loading MuJoCo). Before that first import,
+on Linux and when ``MUJOCO_GL`` is unset, :func:`select_gl_backend` sets ``MUJOCO_GL=egl``
+(headless rendering; ``osmesa`` when only that library exists).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib
+import math
+import os
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import lru_cache, partial
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from envs import _checks
+from envs import arm_model as am
+from envs.analytic import peak_to_mean_speed_ratio
+from envs.metrics import movement_metrics
+from envs.reaching import (
+    SPEED_TOLERANCE,
+    RewardWeights,
+    cost_normaliser,
+    draw_uniforms,
+    reward_term_names,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    import mujoco
+
+#: Control step (s): the action is held over it.
+CONTROL_STEP = 0.01
+#: Physics step (s) of MuJoCo (the XML's ``timestep``); the hand's jerk is measured at it.
+PHYSICS_STEP = am.TIMESTEP
+#: Movement duration D (s).
+DURATION = 0.5
+#: Distance (m) of the centre-out targets from the start hand position, and their number.
+TARGET_DISTANCE = 0.10
+TARGET_COUNT = 8
+#: Reach distances (m) of the random-target option.
+AMPLITUDE_RANGE = (0.05, 0.15)
+#: Success: endpoint error <= 5 mm (m) and terminal speed <= SPEED_TOLERANCE * 1.875 A/D.
+POSITION_TOLERANCE = 0.005
+#: Length (m) that the amplitude is observed in: the observation holds A / AMPLITUDE_SCALE.
+AMPLITUDE_SCALE = 0.10
+#: The shortest reach (m) that ``reset(options=...)`` accepts (it bounds the observation).
+MIN_AMPLITUDE = 0.01
+#: The most control steps of an episode (movement plus hold; the registered limit).
+MAX_STEPS = 1000
+#: Peak force (N) of the perturbation pulse on the hand.
+PERTURBATION_FORCE = 4.0
+
+# Limits of a sane simulation: a state beyond them ends the episode as unstable. A bang-bang
+# command of full torque for 3 s, reversing every 0.1-0.3 s, reaches 48 rad/s, 0.36 rad past a
+# joint limit and 880 m/s^2 at the hand; random actions stay far below (18 rad/s).
+#: Angle (rad) past either end of a joint range (joint-limit blow-up).
+JOINT_MARGIN = 1.0
+#: Joint speed (rad/s).
+JOINT_SPEED_LIMIT = 100.0
+#: Hand acceleration (m/s^2), per coordinate.
+HAND_ACCELERATION_LIMIT = 5000.0
+
+#: Layout of the observation vector (see :class:`ArmReachEnv`, Observation Space).
+OBS_JOINT_ANGLE = slice(0, 2)
+OBS_JOINT_VELOCITY = slice(2, 4)
+OBS_ACTIVATION = slice(4, 6)
+OBS_HAND_POSITION = slice(6, 8)
+OBS_HAND_VELOCITY = slice(8, 10)
+OBS_HAND_ACCELERATION = slice(10, 12)
+OBS_TIME_TO_GO = 12
+OBS_STEP_FRACTION = 13
+OBS_AMPLITUDE = 14
+OBS_SIZE = 15
+
+# Sensors added to the model, in sensordata order: the hand site's acceleration, position and
+# velocity (world frame, 3 each), then the joint angles and joint velocities (2 each).
+_HAND_SENSORS = ("framelinacc", "framepos", "framelinvel")
+_JOINT_SENSORS = ("jointpos", "jointvel")
+_FOREARM_BODY = "forearm"
+# Lever arm (m) from the forearm's centre of mass to the hand, along the forearm.
+_FOREARM_COM_TO_HAND = am.FOREARM_LENGTH - am.FOREARM_COM
+# Segments of the reachability grid (radii x directions) that checks a target disk.
+_DISK_RADII, _DISK_DIRECTIONS = 16, 144
+
+
+# --------------------------------------------------------------------------------------------
+# MuJoCo import and the headless OpenGL backend
+# --------------------------------------------------------------------------------------------
+
+
+def select_gl_backend() -> str | None:
+    """Set ``MUJOCO_GL`` for headless rendering unless the user or an earlier import decided.
+
+    On Linux, when ``MUJOCO_GL`` is unset and MuJoCo is not imported yet: ``egl`` if libEGL
+    loads, else ``osmesa`` if libOSMesa loads (MuJoCo picks its OpenGL backend once, at import).
+    Returns the value of ``MUJOCO_GL`` afterwards (None if unset).
+    """
+    if "MUJOCO_GL" in os.environ or sys.platform != "linux" or "mujoco" in sys.modules:
+        return os.environ.get("MUJOCO_GL")
+    for backend, library in (("egl", "libEGL.so.1"), ("osmesa", "libOSMesa.so")):
+        try:
+            ctypes.CDLL(library)
+        except OSError:
+            continue
+        os.environ["MUJOCO_GL"] = backend
+        return backend
+    return None
+
+
+def _mujoco():
+    select_gl_backend()
+    import mujoco
+
+    return mujoco
+
+
+def offscreen_renderer(model: mujoco.MjModel, height: int, width: int):
+    """A ``mujoco.Renderer`` that works headless: EGL, else OSMesa, when GLFW has no display.
+
+    MuJoCo picks its OpenGL backend when it is imported (``MUJOCO_GL``). When that is GLFW (no
+    ``MUJOCO_GL``: MuJoCo was imported before this module could set it) and there is no
+    display, the renderer is built with MuJoCo's EGL context instead, then OSMesa's; GLFW is
+    not tried there, because a failed GLFW context leaves the process unable to create any
+    other. Raises ``RuntimeError`` listing every failure.
+    """
+    mujoco = _mujoco()
+    try:
+        from mujoco.rendering.classic import gl_context  # the module Renderer reads (>= 3.3)
+    except ImportError:  # pragma: no cover  (older MuJoCo)
+        from mujoco import gl_context
+
+    chosen = getattr(gl_context, "_MUJOCO_GL", os.environ.get("MUJOCO_GL", "")).lower()
+    display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    if chosen not in ("", "glfw", "enable", "enabled", "on", "true", "1") or display:
+        try:
+            return mujoco.Renderer(model, height, width)
+        except Exception as error:  # noqa: BLE001  (report the backend's own failure)
+            raise RuntimeError(
+                f"MuJoCo's renderer failed with MUJOCO_GL={chosen!r}: {error}"
+            ) from error
+    failures = []
+    for backend in ("egl", "osmesa"):
+        try:
+            context = importlib.import_module(f"mujoco.{backend}").GLContext
+            default = gl_context.GLContext
+            gl_context.GLContext = context  # Renderer reads it at construction only
+            try:
+                return mujoco.Renderer(model, height, width)
+            finally:
+                gl_context.GLContext = default
+        except Exception as error:  # noqa: BLE001  (any backend failure: try the next one)
+            failures.append(f"{backend}: {error}")
+    raise RuntimeError(
+        "no OpenGL backend can render headless; set MUJOCO_GL=egl (or osmesa) before "
+        "MuJoCo is imported. Tried: " + "; ".join(failures)
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Configuration
+# --------------------------------------------------------------------------------------------
+
+
+def _mass_matrix_lowest_eigenvalue() -> float:
+    """min over postures of the smallest eigenvalue of M(q) (kg m^2); M depends on q2 only."""
+    q2 = np.linspace(0.0, np.pi, 2001)
+    eigenvalues = np.linalg.eigvalsh(am.mass_matrix(np.stack([np.zeros_like(q2), q2], -1)))
+    return float(eigenvalues[:, 0].min())
+
+
+@lru_cache(maxsize=1024)
+def _jerk_normaliser(amplitude: float, duration: float) -> float:
+    """720 A^2 / D^5 of the episode's straight reach (m^2/s^5), the jerk term's denominator."""
+    return float(cost_normaliser(3, amplitude, duration))
+
+
+def _check_reachable(name: str, points: np.ndarray) -> None:
+    try:
+        am.inverse_kinematics(points)
+    except ValueError as error:
+        raise ValueError(f"{name} puts a target out of the arm's reach: {error}") from error
+
+
+def _disk(centre: np.ndarray, radius: float) -> np.ndarray:
+    radii = np.linspace(0.0, radius, _DISK_RADII + 1)[:, None]
+    angles = np.linspace(0.0, 2 * np.pi, _DISK_DIRECTIONS, endpoint=False)[None, :]
+    return centre + np.stack([radii * np.cos(angles), radii * np.sin(angles)], -1).reshape(-1, 2)
+
+
+def _segment(start: np.ndarray, end: np.ndarray, count: int = 33) -> np.ndarray:
+    s = np.linspace(0.0, 1.0, count)[:, None]
+    return start + s * (end - start)
+
+
+@dataclass(frozen=True)
+class ArmReachConfig:
+    """Validated constructor arguments of the arm task: everything an agent may rely on.
+
+    ``model_path`` is the MJCF file; the start posture, control and physics steps, durations,
+    reward weights and tolerances are the environment's (see :class:`ArmReachEnv`).
+    """
+
+    model_path: str = str(am.ASSET_PATH)
+    control_step: float = CONTROL_STEP
+    physics_step: float = PHYSICS_STEP
+    duration_range: tuple[float, float] = (DURATION, DURATION)
+    hold_duration: float = 0.0
+    start_angles: tuple[float, float] = tuple(am.start_angles().tolist())
+    target_distance: float = TARGET_DISTANCE
+    target_count: int = TARGET_COUNT
+    random_targets: bool = False
+    amplitude_range: tuple[float, float] = AMPLITUDE_RANGE
+    weights: RewardWeights = field(default_factory=RewardWeights)
+    position_tolerance: float = POSITION_TOLERANCE
+    speed_tolerance: float = SPEED_TOLERANCE
+    target_jump: bool = False
+    jump_window: tuple[float, float] = (0.1, 0.4)
+    jump_angle_range_deg: tuple[float, float] = (30.0, 90.0)
+    perturbation: bool = False
+    perturbation_force: float = PERTURBATION_FORCE
+    perturbation_window: tuple[float, float] = (0.1, 0.5)
+    perturbation_ramp: float = 0.02
+    perturbation_hold: float = 0.03
+    amplitude_scale: float = AMPLITUDE_SCALE
+
+    def __post_init__(self) -> None:
+        h = _checks.positive("control_step", self.control_step)
+        dt = _checks.positive("physics_step", self.physics_step)
+        ratio = h / dt
+        if dt > h or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ValueError(
+                f"physics_step must divide control_step ({h} s) into a whole number of "
+                f"steps, got {self.physics_step}"
+            )
+        dlo, dhi = _checks.interval("duration_range", self.duration_range, 0.0)
+        if dlo <= 0:
+            raise ValueError(f"duration_range must have min > 0, got {self.duration_range!r}")
+        self.steps_for(dlo, "duration_range")
+        self.steps_for(dhi, "duration_range")
+        hold = _checks.nonnegative("hold_duration", self.hold_duration)
+        if hold > 0:
+            self.steps_for(hold, "hold_duration", minimum=1)
+        if self.max_steps > MAX_STEPS:
+            raise ValueError(
+                f"duration_range and hold_duration must give at most {MAX_STEPS} control "
+                f"steps in all, got {self.max_steps}"
+            )
+        start = np.asarray(self.start_angles, dtype=np.float64)
+        if start.shape != (2,):
+            raise ValueError(f"start_angles must be a pair (rad), got {self.start_angles!r}")
+        limits = am.joint_limits()
+        if np.any(start <= limits[:, 0]) or np.any(start >= limits[:, 1]):
+            raise ValueError(f"start_angles must lie inside the joint ranges, got {start!r}")
+        _checks.integer("target_count", self.target_count, 1)
+        if self.random_targets:
+            lo, hi = _checks.interval("amplitude_range", self.amplitude_range, 0.0)
+            if lo < MIN_AMPLITUDE:
+                raise ValueError(
+                    f"amplitude_range must have min >= {MIN_AMPLITUDE} m, "
+                    f"got {self.amplitude_range!r}"
+                )
+            _check_reachable("amplitude_range", _disk(self.start_hand, hi))
+        else:
+            distance = _checks.positive("target_distance", self.target_distance)
+            if distance < MIN_AMPLITUDE:
+                raise ValueError(f"target_distance must be >= {MIN_AMPLITUDE} m, got {distance}")
+            # The disk holds every straight path to a target, and every jumped target.
+            _check_reachable("target_distance", _disk(self.start_hand, distance))
+        if not isinstance(self.weights, RewardWeights):
+            raise ValueError(f"weights must be a RewardWeights, got {self.weights!r}")
+        _checks.nonnegative("position_tolerance", self.position_tolerance)
+        _checks.nonnegative("speed_tolerance", self.speed_tolerance)
+        if self.target_jump:
+            _checks.interval("jump_window", self.jump_window, 0.0, 1.0)
+            _checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
+        if self.perturbation:
+            _checks.positive("perturbation_force", self.perturbation_force)
+            _checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
+            _checks.positive("perturbation_ramp", self.perturbation_ramp)
+            _checks.nonnegative("perturbation_hold", self.perturbation_hold)
+            if self.perturbation_window[1] * dlo + self.pulse_duration > dlo + 1e-12:
+                raise ValueError(
+                    "perturbation_window ends too late: the pulse must end within the "
+                    f"shortest duration {dlo} s"
+                )
+        _checks.positive("amplitude_scale", self.amplitude_scale)
+
+    # ---- derived quantities --------------------------------------------------------------
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control step."""
+        return round(self.control_step / self.physics_step)
+
+    def steps_for(self, duration: float, name: str = "duration", minimum: int = 3) -> int:
+        """Control steps of ``duration`` s (a whole number, at least ``minimum``)."""
+        count = duration / self.control_step
+        steps = round(count)
+        if abs(count - steps) > 1e-9 * max(1.0, count):
+            raise ValueError(
+                f"{name} must be a whole number of control steps of {self.control_step} s, "
+                f"got {duration}"
+            )
+        if not minimum <= steps <= MAX_STEPS:
+            raise ValueError(
+                f"{name} must give {minimum}..{MAX_STEPS} control steps of {self.control_step} "
+                f"s, got {duration} s ({steps} steps)"
+            )
+        return steps
+
+    @property
+    def hold_steps(self) -> int:
+        return round(self.hold_duration / self.control_step)
+
+    @property
+    def max_steps(self) -> int:
+        """The most control steps of an episode (longest movement plus the hold)."""
+        return round(self.duration_range[1] / self.control_step) + self.hold_steps
+
+    @property
+    def start_hand(self) -> np.ndarray:
+        """Hand position (m) at the start posture, shape (2,)."""
+        return am.forward_kinematics(np.asarray(self.start_angles))
+
+    @property
+    def min_amplitude(self) -> float:
+        """The shortest reach (m) of any episode (options included)."""
+        drawn = self.amplitude_range[0] if self.random_targets else self.target_distance
+        return min(drawn, MIN_AMPLITUDE)
+
+    @property
+    def pulse_duration(self) -> float:
+        """Length (s) of the trapezoidal perturbation pulse: ramp up, hold, ramp down."""
+        return 2 * self.perturbation_ramp + self.perturbation_hold
+
+    def pulse_force(self, time_since_onset: float) -> float:
+        """Force (N) of the trapezoidal pulse ``time_since_onset`` s after it began."""
+        ramp, tau = self.perturbation_ramp, time_since_onset
+        rise = tau / ramp
+        fall = (self.pulse_duration - tau) / ramp
+        return self.perturbation_force * max(0.0, min(1.0, rise, fall))
+
+    def centre_out_targets(self) -> np.ndarray:
+        """The ``target_count`` targets (m), shape (count, 2), every 360/count deg from 0 deg."""
+        angles = 2 * np.pi * np.arange(self.target_count) / self.target_count
+        return self.start_hand + self.target_distance * np.stack(
+            [np.cos(angles), np.sin(angles)], -1
+        )
+
+    def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) of the observation, float64, shape (OBS_SIZE,).
+
+        The sanity limits (``JOINT_MARGIN``, ``JOINT_SPEED_LIMIT``, ``HAND_ACCELERATION_LIMIT``)
+        bound the joint and hand entries: the hand lies within l1 + l2 of the shoulder, so
+        |hand - target| <= 2 (l1 + l2) and |hand velocity| <= (l1 + 2 l2) * JOINT_SPEED_LIMIT.
+        """
+        start = np.asarray(self.start_angles)
+        limits = am.joint_limits()
+        d_max = self.duration_range[1]
+        a_min = self.min_amplitude
+        reach = am.UPPER_ARM_LENGTH + am.FOREARM_LENGTH
+        speed = (am.UPPER_ARM_LENGTH + 2 * am.FOREARM_LENGTH) * JOINT_SPEED_LIMIT
+        high = np.empty(OBS_SIZE)
+        low = np.empty(OBS_SIZE)
+        low[OBS_JOINT_ANGLE] = limits[:, 0] - JOINT_MARGIN - start
+        high[OBS_JOINT_ANGLE] = limits[:, 1] + JOINT_MARGIN - start
+        high[OBS_JOINT_VELOCITY] = JOINT_SPEED_LIMIT * d_max
+        high[OBS_ACTIVATION] = 1.0
+        high[OBS_HAND_POSITION] = 2 * reach / a_min
+        high[OBS_HAND_VELOCITY] = speed * d_max / a_min
+        high[OBS_HAND_ACCELERATION] = HAND_ACCELERATION_LIMIT * d_max**2 / a_min
+        for part in (
+            OBS_JOINT_VELOCITY,
+            OBS_ACTIVATION,
+            OBS_HAND_POSITION,
+            OBS_HAND_VELOCITY,
+            OBS_HAND_ACCELERATION,
+        ):
+            low[part] = -high[part]
+        # reset(options=...) may shorten the movement down to 3 control steps.
+        low[OBS_TIME_TO_GO] = -self.hold_steps / 3
+        high[OBS_TIME_TO_GO] = 1.0
+        low[OBS_STEP_FRACTION] = self.control_step / d_max
+        high[OBS_STEP_FRACTION] = 1.0 / 3
+        low[OBS_AMPLITUDE] = a_min / self.amplitude_scale
+        high[OBS_AMPLITUDE] = 2 * reach / self.amplitude_scale
+        return low, high
+
+
+class ArmObservation(NamedTuple):
+    """An observation decoded into SI units (rows of a batch; see :func:`decode_observation`)."""
+
+    joint_angle: np.ndarray  # (B, 2) rad, absolute
+    joint_velocity: np.ndarray  # (B, 2) rad/s
+    activation: np.ndarray  # (B, 2) in [-1, 1]
+    hand_error: np.ndarray  # (B, 2) m, hand - target
+    hand_velocity: np.ndarray  # (B, 2) m/s
+    hand_acceleration: np.ndarray  # (B, 2) m/s^2
+    steps_left: np.ndarray  # (B,) control steps to the end of the movement (<= 0 in the hold)
+    steps: np.ndarray  # (B,) control steps N of the movement
+    duration: np.ndarray  # (B,) s
+    amplitude: np.ndarray  # (B,) m
+
+
+def decode_observation(config: ArmReachConfig, observation) -> ArmObservation:
+    """Undo the normalisation of observations (obs_dim,) or (B, obs_dim) (rows in SI units)."""
+    obs = np.atleast_2d(np.asarray(observation, dtype=np.float64))
+    steps = np.rint(1.0 / obs[:, OBS_STEP_FRACTION]).astype(np.int64)
+    duration = steps * config.control_step
+    amplitude = obs[:, OBS_AMPLITUDE] * config.amplitude_scale
+    scale = amplitude[:, None]
+    return ArmObservation(
+        joint_angle=obs[:, OBS_JOINT_ANGLE] + np.asarray(config.start_angles),
+        joint_velocity=obs[:, OBS_JOINT_VELOCITY] / duration[:, None],
+        activation=obs[:, OBS_ACTIVATION].copy(),
+        hand_error=obs[:, OBS_HAND_POSITION] * scale,
+        hand_velocity=obs[:, OBS_HAND_VELOCITY] * scale / duration[:, None],
+        hand_acceleration=obs[:, OBS_HAND_ACCELERATION] * scale / duration[:, None] ** 2,
+        steps_left=np.rint(obs[:, OBS_TIME_TO_GO] * steps).astype(np.int64),
+        steps=steps,
+        duration=duration,
+        amplitude=amplitude,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Episode metrics (lazy)
+# --------------------------------------------------------------------------------------------
+
+
+def _episode_metrics(
+    config: ArmReachConfig,
+    trajectory: Mapping,
+    start: np.ndarray,
+    target: np.ndarray,
+    duration: float,
+    cost: float,
+    returns: float,
+    extra: dict[str, float],
+) -> dict[str, float]:
+    amplitude = float(np.linalg.norm(target - start))
+    values = movement_metrics(
+        trajectory["t"][None],
+        trajectory["pos"][None],
+        trajectory["vel"][None],
+        start[None],
+        target[None],
+        np.array([duration]),
+        np.array([cost]),
+        order=3,
+        position_tolerance=config.position_tolerance,
+        speed_tolerance=config.speed_tolerance * _PEAK_SPEED_RATIO * amplitude / duration,
+        returns=np.array([returns]),
+    )
+    out = {key: value[0].item() for key, value in values.items()}
+    out.update(extra)
+    return out
+
+
+def _trajectory_arrays(rows: list[tuple[float, ...]], control_step: float) -> dict[str, np.ndarray]:
+    """The recorded hand states (one row per control step) as the suite's trajectory arrays."""
+    table = np.array(rows)
+    return {
+        "t": np.arange(len(table)) * control_step,
+        "pos": table[:, 0:2],
+        "vel": table[:, 2:4],
+        "acc": table[:, 4:6],
+        "jerk": np.concatenate([table[1:, 6:8], np.full((1, 2), np.nan)]),
+        "target": table[:, 8:10],
+    }
+
+
+class _LazyMapping(Mapping):
+    """A read-only dict computed by ``compute`` (a picklable partial) when first read."""
+
+    def __init__(self, compute: partial):
+        self._compute = compute
+        self._values: dict | None = None
+
+    def _evaluate(self) -> dict:
+        if self._values is None:
+            self._values = self._compute()
+        return self._values
+
+    def __getitem__(self, key: str):
+        return self._evaluate()[key]
+
+    def __iter__(self):
+        return iter(self._evaluate())
+
+    def __len__(self) -> int:
+        return len(self._evaluate())
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._evaluate()!r})"
+
+
+class EpisodeMetrics(_LazyMapping):
+    """``info["metrics"]`` of one episode: a read-only dict of floats computed when first read.
+
+    The smoothness metrics cost about as much as an episode of steps, so training loops that
+    never read them do not pay for them. Holds arrays and the configuration only (it pickles).
+    """
+
+
+class EpisodeTrajectory(_LazyMapping):
+    """``info["trajectory"]`` of one episode: arrays (``t``, ``pos``, ...) built when first read."""
+
+
+# --------------------------------------------------------------------------------------------
+# The environment
+# --------------------------------------------------------------------------------------------
+
+
+class ArmReachEnv(gym.Env):
+    """Reach with the hand of a two-joint arm (MuJoCo) along a straight minimum-jerk path.
+
+    ## Description
+    A planar two-joint arm (MotorNet's arm26 skeleton, ``envs/assets/arm26.xml``: upper arm
+    0.309 m, forearm 0.333 m, no gravity, joint damping 0.05 N m s/rad) is driven by two
+    torque actuators through a first-order activation filter (tau 0.04 s; 25 N m shoulder,
+    8 N m elbow at full activation), so the torque and the hand's acceleration are continuous
+    and the hand's jerk is finite. MuJoCo integrates it with RK4 at ``physics_step`` (2 ms);
+    the action is held over each ``control_step`` (10 ms: 5 physics steps). Each episode asks
+    for a reach of the hand from the start posture (shoulder 60 deg, elbow 90 deg; the hand at
+    about (-0.134, 0.434) m from the shoulder) to a target in a movement time D (0.5 s). The
+    reward scores the hand's integrated squared jerk against the analytic optimum 720 A^2/D^5
+    of the straight reach (Flash & Hogan 1985) and the hand's final state, as in the
+    point-mass tasks.
+
+    Jerk is measured on the hand in Cartesian space at every physics step from post-step
+    states: MuJoCo's hand acceleration a_i (a ``framelinacc`` sensor on the hand site, computed
+    by the forward dynamics of each post-step state) gives the mean jerk (a_{i+1} - a_i) / h
+    of physics step i, and the step's cost is sum |a_{i+1} - a_i|^2 / h over its physics
+    steps. This is the exact integral of |jerk|^2 of the hand motion whose acceleration is
+    piecewise linear through the samples; it converges to the integral of the true hand jerk at
+    second order in the physics step (``tests/test_arm_env.py`` checks it against 720 A^2/D^5).
+
+    ``model`` and ``data`` are MuJoCo's ``MjModel`` (the XML plus hand and joint sensors) and
+    ``MjData``. Each step starts from the forward dynamics that the previous one ended with, so
+    code that edits ``data`` between steps must call ``mujoco.mj_forward`` afterwards.
+
+    ## Action Space
+    ``Box(-1, 1, (2,), float32)``: the commands (ctrl) of the shoulder and elbow actuators;
+    activation ``act`` follows ``tau d(act)/dt = ctrl - act`` and the joint torque is
+    ``act * (25, 8)`` N m. Actions outside [-1, 1] are clipped (as MuJoCo's ``ctrlrange``
+    would); ``info["clipped_actions"]`` counts the clipped components. A NaN or infinite
+    action raises ``ValueError``.
+
+    ## Observation Space
+    ``Box(float32)`` of size 15 (slices ``OBS_*`` of this module): joint angles (rad) relative
+    to the start posture (60, 90) deg; joint velocities times D (rad); the two activations
+    (in [-1, 1]); the hand's position relative to the current target divided by A, its
+    velocity times D / A and its acceleration times D^2 / A (the target is at rest; A is the
+    episode's initial amplitude); the time to go as a fraction of D (1 at the start, 0 at the
+    end of the movement, negative in the hold); the control step as a fraction of D (1/N);
+    and A / 0.1 m (constant in an episode: the arm's dynamics are not scale-free, so a policy
+    must know the reach's size). :func:`decode_observation` undoes the normalisation. The
+    bounds are finite (``ArmReachConfig.observation_bounds``): they follow from the joint
+    ranges and the sanity limits below, which a stable simulation never reaches.
+
+    ## Rewards
+    ``reward = reward_jerk + reward_terminal + reward_progress`` (the terms of
+    :mod:`envs.reaching`):
+    - ``reward_jerk = -cost_weight * (integral of |hand jerk|^2 over the step) / (720 A^2/D^5)``
+      on every step of the movement window [0, D] (0 in the hold);
+    - ``reward_terminal = -terminal_weight * sum_k |x^(k) - target^(k)|^2 (D^k/A)^2`` over the
+      hand's position, velocity and acceleration (k = 0, 1, 2), at t = D only;
+    - ``reward_progress = progress_weight * (Phi(s') - Phi(s))`` with
+      ``Phi = -|hand - target| / A`` and ``Phi = 0`` from t = D on: potential-based shaping,
+      which adds the constant ``progress_weight`` to every return and keeps the optimal policy.
+    ``info`` carries the three terms, the raw cost of the step ``jerk_cost`` (m^2/s^5),
+    ``clipped_actions`` and ``unstable``. At the last step ``info["metrics"]`` holds the
+    episode's metrics (:func:`envs.metrics.movement_metrics` of the hand sampled at the control
+    steps: ``jerk_cost``, ``jerk_ratio``, ``endpoint_error``, ``terminal_speed``, ``success``,
+    ``movement_time``, ``peak_speed``, ``peak_speed_ratio``, ``max_path_deviation``, ``ldlj``,
+    ``sparc``, ``amplitude``, ``duration``, ``return``, plus ``clipped_actions``, ``unstable``
+    and, in the variants, ``jump_time`` or ``perturbation_time`` (s)), computed when first
+    read, and ``info["trajectory"]`` (``t``, ``pos``, ``vel``, ``acc``, ``jerk``: the mean jerk
+    over each control step, ``target``; hand, per control step). ``success`` means an
+    endpoint error <= ``position_tolerance`` (5 mm) and a terminal speed <= 5% of 1.875 A/D.
+
+    ## Starting State
+    At rest (zero velocity and activation) in the start posture. By default the target is one
+    of ``target_count`` (8) centre-out targets ``target_distance`` (0.1 m) from the start hand
+    position, every 45 deg from 0 deg, drawn uniformly; with ``random_targets=True`` it lies at
+    a distance drawn uniformly in ``amplitude_range`` in a uniformly drawn direction. The
+    duration is drawn uniformly (in whole control steps) from ``duration_range``. All draws
+    come from ``self.np_random`` (:func:`envs.reaching.draw_uniforms`).
+    ``reset(options={"start": ..., "target": ..., "duration": ...})`` fixes any of them: hand
+    positions (m) relative to the shoulder, a duration (s) <= the longest of
+    ``duration_range``; the start posture is then the elbow-flexed inverse kinematics of
+    ``start``. The straight path must be reachable and at least 0.01 m long (``ValueError``).
+
+    ## Episode End
+    The episode terminates at t = D + ``hold_duration`` (default hold 0 s: it ends at D,
+    where the terminal term scores the hand). In a hold, the arm keeps being simulated and
+    recorded (``movement_time`` sees it) but every reward term is 0. The episode is truncated
+    with ``info["unstable"] = True`` if the simulation becomes unstable: MuJoCo reset the state
+    after a warning (NaN, Inf or huge values), a value is not finite, a joint is more than
+    ``JOINT_MARGIN`` (1 rad) past its range, a joint is faster than ``JOINT_SPEED_LIMIT``
+    (100 rad/s) or the hand accelerates faster than ``HAND_ACCELERATION_LIMIT`` (5000 m/s^2).
+    That step's observation is clipped to the bounds (NaN read as 0), its jerk term counts
+    only a finite cost, and its terminal term scores the clipped observation. The registered
+    ``max_episode_steps`` (1000) never cuts an episode short.
+
+    ## Arguments
+    - ``control_step=0.01``: the control step (s), a whole number of physics steps.
+    - ``physics_step=0.002``: MuJoCo's time step (s); jerk is measured at it.
+    - ``duration_range=(0.5, 0.5)``: movement durations D (s), whole control steps.
+    - ``hold_duration=0.0``: time (s) after D that the episode goes on (rewards 0).
+    - ``target_distance=0.1``: distance (m) of the centre-out targets from the start hand.
+    - ``target_count=8``: number of centre-out targets.
+    - ``random_targets=False``: draw targets at a distance in ``amplitude_range`` instead.
+    - ``amplitude_range=(0.05, 0.15)``: reach distances (m) of the random targets.
+    - ``cost_weight=1.0``, ``terminal_weight=100.0``, ``progress_weight=1.0``: reward
+      weights (>= 0).
+    - ``position_tolerance=0.005``: success radius (m) around the target.
+    - ``target_jump=False``: at a control step drawn uniformly in ``jump_window=(0.1, 0.4)``
+      (fractions of D) the target jumps once: the start-target vector rotates about the start
+      by an angle drawn from ``jump_angle_range_deg=(30.0, 90.0)``, either sign;
+      ``info["target_jumped"]`` is True on that step, the mocap target moves, and
+      ``info["metrics"]["jump_time"]`` (s) says when.
+    - ``perturbation=False``: a force on the hand (through ``xfrc_applied`` on the forearm, with
+      the torque that moves its point of application to the hand) perpendicular to the
+      start-target line, either sign: a trapezoid of ``perturbation_force=4.0`` N that ramps up
+      over ``perturbation_ramp=0.02`` s, holds ``perturbation_hold=0.03`` s and ramps down
+      (70 ms in all), from a control step drawn in ``perturbation_window=(0.1, 0.5)`` (fractions
+      of D); ``info["metrics"]["perturbation_time"]`` (s) says when. Its jerk counts in the cost.
+    - ``render_mode=None``: ``"rgb_array"`` (headless, MuJoCo's renderer) or ``"human"`` (MuJoCo's
+      viewer; needs a display). The frame shows the arm, the target and the hand's path so far.
+    - ``width=640``, ``height=480``: frame size (pixels) of ``rgb_array``, at most 640 x 480.
+
+    ## Version History
+    - v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
+
+    def __init__(
+        self,
+        control_step: float = CONTROL_STEP,
+        physics_step: float = PHYSICS_STEP,
+        duration_range: tuple[float, float] = (DURATION, DURATION),
+        hold_duration: float = 0.0,
+        target_distance: float = TARGET_DISTANCE,
+        target_count: int = TARGET_COUNT,
+        random_targets: bool = False,
+        amplitude_range: tuple[float, float] = AMPLITUDE_RANGE,
+        cost_weight: float = 1.0,
+        terminal_weight: float = 100.0,
+        progress_weight: float = 1.0,
+        position_tolerance: float = POSITION_TOLERANCE,
+        target_jump: bool = False,
+        jump_window: tuple[float, float] = (0.1, 0.4),
+        jump_angle_range_deg: tuple[float, float] = (30.0, 90.0),
+        perturbation: bool = False,
+        perturbation_force: float = PERTURBATION_FORCE,
+        perturbation_window: tuple[float, float] = (0.1, 0.5),
+        perturbation_ramp: float = 0.02,
+        perturbation_hold: float = 0.03,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+    ):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.config = ArmReachConfig(
+            control_step=control_step,
+            physics_step=physics_step,
+            duration_range=tuple(duration_range),
+            hold_duration=hold_duration,
+            target_distance=target_distance,
+            target_count=target_count,
+            random_targets=bool(random_targets),
+            amplitude_range=tuple(amplitude_range),
+            weights=RewardWeights(cost_weight, terminal_weight, progress_weight),
+            position_tolerance=position_tolerance,
+            target_jump=bool(target_jump),
+            jump_window=tuple(jump_window),
+            jump_angle_range_deg=tuple(jump_angle_range_deg),
+            perturbation=bool(perturbation),
+            perturbation_force=perturbation_force,
+            perturbation_window=tuple(perturbation_window),
+            perturbation_ramp=perturbation_ramp,
+            perturbation_hold=perturbation_hold,
+        )
+        cfg = self.config
+        self._width = _checks.integer("width", width, 1, 640)
+        self._height = _checks.integer("height", height, 1, 480)
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.control_step)}
+        low, high = cfg.observation_bounds()
+        self.observation_space = spaces.Box(
+            low.astype(np.float32), high.astype(np.float32), dtype=np.float32
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        self._low, self._high = low.tolist(), high.tolist()
+
+        mujoco = _mujoco()
+        self._mujoco = mujoco
+        self.model = self._compile_model(mujoco)
+        self.data = mujoco.MjData(self.model)
+        self._mj_step = mujoco.mj_step
+        self._mj_forward = mujoco.mj_forward
+        # Views into mjData (stable for the data's lifetime): reading them is a C copy.
+        data = self.data
+        self._qpos, self._qvel, self._act, self._ctrl = data.qpos, data.qvel, data.act, data.ctrl
+        self._sensors = data.sensordata
+        self._hand_acceleration = data.sensordata[0:2]
+        self._forearm = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, _FOREARM_BODY)
+        self._force = data.xfrc_applied[self._forearm]
+        self._mocap = data.mocap_pos[0]
+        # mj_step computes the sensors of the state it starts from: the hand acceleration of
+        # each post-step state inside a control step is read from the pre-step sensors of the
+        # next mj_step, and a final mj_forward gives the last (mj_step leaves the sensors, qacc
+        # and actuator_force of the state before the step).
+        self._inner = range(cfg.substeps - 1)
+        self._substeps = cfg.substeps
+        self._rk4 = mujoco.mj_RungeKutta
+        self._act_dot = data.act_dot
+        self._time_constants = self.model.actuator_dynprm[:, 0].tolist()
+        self._history = self._history_reader(mujoco)
+        self._fast = self._history is not None or cfg.substeps == 1
+        self._h = cfg.physics_step
+        self._start_angles = cfg.start_angles
+        limits = am.joint_limits()
+        self._limits = limits.ravel().tolist()
+        self._constraint_bit = int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        self._toggle_constraints = True
+        self._constraints_on = True
+        lowest = _mass_matrix_lowest_eigenvalue()
+        torque = float(np.linalg.norm(am.max_torque(self.model)))
+        h = cfg.control_step
+        self._reach_per_speed = _REACH_SAFETY * h / math.sqrt(lowest)
+        self._reach_at_rest = _REACH_SAFETY * h * h * torque / (2 * lowest)
+        self._half_physics_step = 0.5 * cfg.physics_step
+        self._rate = 1.0 / cfg.control_step
+        weights = cfg.weights
+        self._cost_weight = weights.cost_weight
+        self._terminal_weight = weights.terminal_weight
+        self._progress_weight = weights.progress_weight
+        self._start_hand = cfg.start_hand
+        self._start_posture = np.asarray(cfg.start_angles)
+        self._centre_out_offsets = list(cfg.centre_out_targets() - self._start_hand)
+        self._step_range = (
+            cfg.steps_for(cfg.duration_range[0]),
+            cfg.steps_for(cfg.duration_range[1]),
+        )
+        self._renderer = None
+        self._viewer = None
+        self._needs_reset = True
+
+    def _compile_model(self, mujoco) -> mujoco.MjModel:
+        """The XML with hand sensors, at ``physics_step``, collision detection off.
+
+        Nothing in the model can collide (every geom has contype 0), so disabling contacts
+        changes no result; it only skips the empty collision pass.
+        """
+        spec = mujoco.MjSpec.from_file(self.config.model_path)
+        for name in _HAND_SENSORS:
+            spec.add_sensor(
+                name=f"hand_{name}",
+                type=getattr(mujoco.mjtSensor, f"mjSENS_{name.upper()}"),
+                objtype=mujoco.mjtObj.mjOBJ_SITE,
+                objname=am.HAND_SITE,
+            )
+        for name in _JOINT_SENSORS:
+            for joint in am.JOINT_NAMES:
+                spec.add_sensor(
+                    name=f"{joint}_{name}",
+                    type=getattr(mujoco.mjtSensor, f"mjSENS_{name.upper()}"),
+                    objtype=mujoco.mjtObj.mjOBJ_JOINT,
+                    objname=joint,
+                )
+        acceleration = spec.sensors[0]
+        if self.config.substeps > 1 and hasattr(acceleration, "nsample"):
+            acceleration.nsample = self.config.substeps  # a history buffer (MuJoCo >= 3.3)
+        model = spec.compile()
+        model.opt.timestep = self.config.physics_step
+        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        return model
+
+    def _history_reader(self, mujoco) -> tuple[np.ndarray, list[int]] | None:
+        """The acceleration sensor's history buffer, and where a control step's samples lie.
+
+        MuJoCo (>= 3.3) keeps a sensor's last ``nsample`` values in a ring [tick, cursor, times
+        (n), values (n x 3)] whose newest sample sits at ``cursor``; each integration step
+        records the value of the state it starts from. A control step's ``substeps`` physics
+        steps refill it completely, so the cursor always comes back to slot n - 1 and the
+        samples of the post-step states 1..n-1 lie at fixed offsets. Returns (a view of the
+        buffer, the offsets of their x components, oldest first), or None where the model has
+        no such buffer (older MuJoCo) or the fast path does not apply (actuators other than
+        the arm's filters, an integrator other than RK4): physics steps then run one call at
+        a time, which gives the same numbers bit for bit (tested).
+        """
+        model = self.model
+        n = self._substeps
+        filters = all(t == mujoco.mjtDyn.mjDYN_FILTER for t in model.actuator_dyntype)
+        if not (
+            n >= 2
+            and filters
+            and model.na == model.nu == 2
+            and model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+            and model.nhistory > 0
+            and model.sensor_history[0, 0] == n
+        ):
+            return None
+        start = int(model.sensor_historyadr[0])
+        offsets = [2 + n + 3 * ((n + j) % n) for j in range(1, n)]
+        # Check the layout on a scratch copy: the samples must be the sensor values that a
+        # plain mj_step reports at the start of each physics step.
+        scratch = mujoco.MjData(model)
+        scratch.qpos[:] = self.config.start_angles
+        scratch.ctrl[:] = 0.5
+        mujoco.mj_forward(model, scratch)
+        mujoco.mj_step(model, scratch, n)
+        samples = scratch.history[start : start + 2 + 4 * n].tolist()
+        plain = mujoco.MjData(model)
+        plain.qpos[:] = self.config.start_angles
+        plain.ctrl[:] = 0.5
+        mujoco.mj_forward(model, plain)
+        expected = []
+        for _ in range(n):
+            mujoco.mj_step(model, plain)
+            expected.append(plain.sensordata[0:2].tolist())
+        if samples[1] != n - 1 or [samples[i : i + 2] for i in offsets] != expected[1:]:
+            return None  # pragma: no cover  (another MuJoCo's layout)
+        return self.data.history[start : start + 2 + 4 * n], offsets
+
+    # ---- stepping ----------------------------------------------------------------------------
+
+    def step(self, action):
+        # The hot path: plain Python floats and cached mjData views; the only arrays made per
+        # step are the observation and the sensor reads (the speed is reported in
+        # tests/test_arm_env.py's docstring).
+        if self._needs_reset:
+            raise RuntimeError("call reset() before step(); the episode has ended")
+        if type(action) is np.ndarray and action.shape == (2,):
+            u0, u1 = action.tolist()
+        else:
+            values = np.asarray(action, dtype=np.float64).ravel().tolist()
+            if len(values) != 2:
+                raise ValueError(f"action must have 2 components, got {len(values)}")
+            u0, u1 = values
+        clipped = 0
+        if not -1.0 <= u0 <= 1.0:
+            if not math.isfinite(u0):
+                raise ValueError(f"action must be finite (no NaN or inf), got {action!r}")
+            u0 = 1.0 if u0 > 0 else -1.0
+            clipped += 1
+        if not -1.0 <= u1 <= 1.0:
+            if not math.isfinite(u1):
+                raise ValueError(f"action must be finite (no NaN or inf), got {action!r}")
+            u1 = 1.0 if u1 > 0 else -1.0
+            clipped += 1
+        ctrl = self._ctrl
+        ctrl[0] = u0
+        ctrl[1] = u1
+        k = self._k
+        pushed = k in self._pulse_forces
+        q1, q2, w1, w2 = self._joint_state
+        if self._toggle_constraints:
+            # See _update_constraints: skip the solver while no joint can reach a limit.
+            c2 = math.cos(q2)
+            m12 = _M12[0] + _M12[1] * c2
+            kinetic = (_M11[0] + _M11[1] * c2) * w1 * w1 + (2.0 * m12 * w1 + _M22 * w2) * w2
+            reach = self._reach_per_speed * math.sqrt(max(kinetic, 0.0)) + self._reach_at_rest
+            lo1, hi1, lo2, hi2 = self._limits
+            clear = not pushed and lo1 + reach < q1 < hi1 - reach and lo2 + reach < q2 < hi2 - reach
+            if clear == self._constraints_on:
+                self._switch_constraints(clear)
+        model, data = self.model, self.data
+        ax, ay = self._ax, self._ay
+        if pushed:
+            squares, ax, ay = self._advance_pushed(self._pulse_forces[k])
+        elif self._fast:
+            # The state's forward dynamics are those of the previous step's final mj_forward
+            # (qacc does not depend on ctrl; act_dot does, and is set as MuJoCo's filter does),
+            # so the first physics step is mj_RungeKutta alone; mj_step runs the others, and
+            # the sensor's history keeps the hand acceleration of every step's start state.
+            e1, e2 = self._activation
+            act_dot = self._act_dot
+            tau1, tau2 = self._time_constants
+            act_dot[0] = (u0 - e1) / tau1
+            act_dot[1] = (u1 - e2) / tau2
+            self._rk4(model, data, 4)
+            squares = 0.0
+            if self._history is not None:
+                buffer, offsets = self._history
+                self._mj_step(model, data, self._substeps - 1)
+                samples = buffer.tolist()
+                if samples[1] != len(offsets):  # MuJoCo reset the data (unstable): no samples
+                    offsets = ()
+                    squares = math.inf
+                for i in offsets:
+                    bx = samples[i]
+                    by = samples[i + 1]
+                    dx = bx - ax
+                    dy = by - ay
+                    squares += dx * dx + dy * dy
+                    ax = bx
+                    ay = by
+            self._mj_forward(model, data)
+        else:
+            squares = 0.0
+            mj_step = self._mj_step
+            acceleration = self._hand_acceleration
+            mj_step(model, data)
+            for _ in self._inner:
+                mj_step(model, data)
+                bx, by = acceleration.tolist()
+                dx = bx - ax
+                dy = by - ay
+                squares += dx * dx + dy * dy
+                ax = bx
+                ay = by
+            self._mj_forward(model, data)
+        bx, by, _, px, py, _, vx, vy, _, q1, q2, w1, w2 = self._sensors.tolist()
+        e1, e2 = self._act.tolist()
+        dx = bx - ax
+        dy = by - ay
+        squares += dx * dx + dy * dy
+        step_cost = squares / self._h
+        k += 1
+        self._k = k
+        self._joint_state = (q1, q2, w1, w2)
+        self._activation = (e1, e2)
+        jump = self._jump_step
+        if jump == k:
+            self._target = self._jump_target
+            self._mocap[0], self._mocap[1] = self._target
+        tx, ty = self._target
+        inv_a = self._inv_amplitude
+        duration = self._duration
+        s1, s2 = self._start_angles
+        vs = duration * inv_a
+        acs = duration * vs
+        o0 = q1 - s1
+        o1 = q2 - s2
+        o2 = w1 * duration
+        o3 = w2 * duration
+        o6 = (px - tx) * inv_a
+        o7 = (py - ty) * inv_a
+        o8 = vx * vs
+        o9 = vy * vs
+        o10 = bx * acs
+        o11 = by * acs
+        fraction = self._step_fraction
+        obs = [o0, o1, o2, o3, e1, e2, o6, o7, o8, o9, o10, o11]
+        obs += (1.0 - k * fraction, fraction, self._amplitude_obs)
+        # Sane: MuJoCo did not reset the state (time went on from 0 at the reset), the cost is
+        # finite, and the joint angles, speeds and hand acceleration lie within their bounds
+        # (NaN fails every comparison); every other entry then lies within its bounds too.
+        lo, hi = self._low, self._high
+        stable = (
+            abs(data.time - k * self._control_step) < self._half_physics_step
+            and squares < math.inf
+            and lo[0] <= o0 <= hi[0]
+            and lo[1] <= o1 <= hi[1]
+            and lo[2] <= o2 <= hi[2]
+            and lo[3] <= o3 <= hi[3]
+            and lo[10] <= o10 <= hi[10]
+            and lo[11] <= o11 <= hi[11]
+        )
+        if not stable:
+            obs = np.clip(np.nan_to_num(np.asarray(obs), nan=0.0), lo, hi).tolist()
+            o6, o7, o8, o9, o10, o11 = obs[6:12]
+            if not squares < math.inf:
+                step_cost = 0.0
+        steps = self._steps
+        moving = k <= steps
+        if not moving:
+            step_cost = 0.0
+        self._cost += step_cost
+        potential = -math.sqrt(o6 * o6 + o7 * o7) if k < steps and stable else 0.0
+        reward_jerk = -self._cost_weight * step_cost / self._cost_norm
+        reward_progress = self._progress_weight * (potential - self._potential)
+        self._potential = potential
+        if k == steps or (moving and not stable):
+            reward_terminal = -self._terminal_weight * (
+                o6 * o6 + o7 * o7 + o8 * o8 + o9 * o9 + o10 * o10 + o11 * o11
+            )
+        else:
+            reward_terminal = 0.0
+        reward = reward_jerk + reward_terminal + reward_progress
+        self._return += reward
+        if clipped:
+            self._clipped += clipped
+        if stable:
+            self._trajectory.append(
+                (
+                    px,
+                    py,
+                    vx,
+                    vy,
+                    bx,
+                    by,
+                    (bx - self._ax) * self._rate,
+                    (by - self._ay) * self._rate,
+                    tx,
+                    ty,
+                )
+            )
+            self._ax = bx
+            self._ay = by
+        info = {
+            _JERK_TERM: reward_jerk,
+            "reward_terminal": reward_terminal,
+            "reward_progress": reward_progress,
+            "jerk_cost": step_cost,
+            "clipped_actions": clipped,
+            "unstable": not stable,
+        }
+        if jump >= 0:
+            info["target_jumped"] = jump == k
+        terminated = stable and k >= steps + self._hold_steps
+        if terminated or not stable:
+            self._needs_reset = True
+            trajectory = EpisodeTrajectory(
+                partial(_trajectory_arrays, self._trajectory, self._control_step)
+            )
+            info["trajectory"] = trajectory
+            info["metrics"] = self._metrics(trajectory, stable)
+        observation = np.array(obs, dtype=np.float32)
+        if self.render_mode == "human":
+            self.render()
+        return observation, reward, terminated, not stable, info
+
+    def _observe(self, k: int) -> list[float]:
+        """The observation after ``k`` control steps, from the simulated state (reset's path).
+
+        ``step`` computes the same numbers inline (tested to agree bit for bit).
+        """
+        ax, ay, _, px, py, _, vx, vy, _, q1, q2, w1, w2 = self._sensors.tolist()
+        e1, e2 = self._act.tolist()
+        tx, ty = self._target
+        inv_a = self._inv_amplitude
+        duration = self._duration
+        vs = duration * inv_a
+        acs = duration * vs
+        s1, s2 = self._start_angles
+        fraction = self._step_fraction
+        return [
+            q1 - s1,
+            q2 - s2,
+            w1 * duration,
+            w2 * duration,
+            e1,
+            e2,
+            (px - tx) * inv_a,
+            (py - ty) * inv_a,
+            vx * vs,
+            vy * vs,
+            ax * acs,
+            ay * acs,
+            1.0 - k * fraction,
+            fraction,
+            self._amplitude_obs,
+        ]
+
+    def _advance_pushed(self, forces: list[float]) -> tuple[float, float, float]:
+        """One control step with the perturbation force set before every physics step.
+
+        The force of a physics step is the pulse's value at its start; the final forward
+        dynamics use the value at the step's end, so every sampled acceleration sees the
+        force at its own time and the first differences are those of the continuous pulse.
+        Returns the sum of squared acceleration differences but the last, and the last
+        acceleration read (the caller adds the difference to the final forward's).
+        """
+        model, data = self.model, self.data
+        acceleration = self._hand_acceleration
+        ax, ay = self._ax, self._ay
+        squares = 0.0
+        for i, force in enumerate(forces[:-1]):
+            self._apply_force(force)
+            self._mj_step(model, data)
+            if i > 0:
+                bx, by = acceleration.tolist()
+                dx = bx - ax
+                dy = by - ay
+                squares += dx * dx + dy * dy
+                ax = bx
+                ay = by
+        self._apply_force(forces[-1])
+        self._mj_forward(model, data)
+        return squares, ax, ay
+
+    def _apply_force(self, force: float) -> None:
+        """xfrc_applied on the forearm equivalent to ``force`` N on the hand (pulse direction).
+
+        MuJoCo applies xfrc_applied at the body's centre of mass; the torque r x F, with r the
+        lever from the forearm's centre of mass to the hand, moves it to the hand.
+        """
+        q1, q2 = self._qpos.tolist()
+        fx = force * self._pulse_direction[0]
+        fy = force * self._pulse_direction[1]
+        angle = q1 + q2
+        rx = _FOREARM_COM_TO_HAND * math.cos(angle)
+        ry = _FOREARM_COM_TO_HAND * math.sin(angle)
+        wrench = self._force
+        wrench[0] = fx
+        wrench[1] = fy
+        wrench[5] = rx * fy - ry * fx
+
+    def _switch_constraints(self, clear: bool) -> None:
+        """Switch MuJoCo's constraint solver off (``clear``) or on again.
+
+        The joint limits are the model's only constraints. Far from them the constraint stage
+        finds nothing active and returns the unconstrained acceleration, so skipping it changes
+        no result (tested bit for bit) and saves about 10% of a physics step. ``step`` keeps
+        the solver off while no joint can reach a limit within the control step h: a joint
+        moves by at most h sqrt(2 KE / lmin) + h^2 |tau| / (2 lmin) (Coriolis forces do no
+        work and damping only removes energy, so sqrt(2 KE) grows at most at
+        |tau| / sqrt(lmin)), with KE the kinetic energy, lmin the smallest eigenvalue of M(q)
+        over all postures and |tau| the largest torque; the solver stays on when 1.2 times
+        that reach comes within a joint's range, and while a pulse pushes.
+        """
+        options = self.model.opt
+        if clear:
+            options.disableflags |= self._constraint_bit
+        else:
+            options.disableflags &= ~self._constraint_bit
+        self._constraints_on = not clear
+
+    # ---- reset -------------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        cfg = self.config
+        u = draw_uniforms(self.np_random)
+        start = self._start_hand
+        if cfg.random_targets:
+            lo, hi = cfg.amplitude_range
+            distance = lo + (hi - lo) * float(u[0])
+            angle = 2 * math.pi * float(u[1])
+            offset = np.array([distance * math.cos(angle), distance * math.sin(angle)])
+        else:
+            offset = self._centre_out_offsets[
+                min(int(u[0] * cfg.target_count), cfg.target_count - 1)
+            ]
+        n_lo, n_hi = self._step_range
+        steps = n_lo + min(int(u[3] * (n_hi - n_lo + 1)), n_hi - n_lo)
+        start_angles = self._start_posture
+        if options:
+            start, target, steps, start_angles = self._apply_options(options, offset, steps)
+        else:
+            target = start + offset
+        duration = steps * cfg.control_step
+        amplitude = math.hypot(*(target - start).tolist())
+        self._start = start
+        self._steps = steps
+        self._hold_steps = cfg.hold_steps
+        self._duration = duration
+        self._control_step = cfg.control_step
+        self._step_fraction = 1.0 / steps
+        self._inv_amplitude = 1.0 / amplitude
+        self._amplitude_obs = amplitude / cfg.amplitude_scale
+        self._cost_norm = _jerk_normaliser(amplitude, duration)
+        self._target = tuple(target.tolist())
+        self._jump_step = -1
+        self._jump_target = self._target
+        self._pulse_forces: dict[int, list[float]] = {}
+        self._pulse_step = -1
+        self._pulse_direction = (0.0, 0.0)
+        reach = target - start
+        if cfg.target_jump:
+            wlo, whi = cfg.jump_window
+            self._jump_step = max(1, round((wlo + (whi - wlo) * u[7]) * steps))
+            alo, ahi = np.deg2rad(cfg.jump_angle_range_deg)
+            turn = (alo + (ahi - alo) * u[8]) * (-1.0 if u[9] < 0.5 else 1.0)
+            rotation = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
+            jump_target = start + rotation @ reach
+            if options:
+                _check_reachable("options['target'] (after the jump)", jump_target)
+            self._jump_target = tuple(jump_target.tolist())
+        if cfg.perturbation:
+            wlo, whi = cfg.perturbation_window
+            self._pulse_step = round((wlo + (whi - wlo) * u[7]) * steps)
+            unit = reach / amplitude
+            sign = -1.0 if u[8] < 0.5 else 1.0
+            self._pulse_direction = (float(-unit[1] * sign), float(unit[0] * sign))
+            self._pulse_forces = self._pulse_schedule(self._pulse_step, steps)
+        self._reset_simulation(start_angles)
+        self._needs_reset = False
+        self._k = 0
+        self._cost = 0.0
+        self._return = 0.0
+        self._clipped = 0
+        self._potential = -1.0
+        ax, ay, _, px, py, _, vx, vy, _, q1, q2, w1, w2 = self._sensors.tolist()
+        e1, e2 = self._act.tolist()
+        self._ax, self._ay = ax, ay
+        self._joint_state = (q1, q2, w1, w2)
+        self._activation = (e1, e2)
+        tx, ty = self._target
+        self._trajectory = [(px, py, vx, vy, ax, ay, math.nan, math.nan, tx, ty)]
+        obs = np.array(self._observe(0), dtype=np.float32)
+        info = {
+            "start": np.array(start, dtype=np.float64),
+            "target": np.array(target, dtype=np.float64),
+            "duration": duration,
+            "amplitude": amplitude,
+        }
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def _apply_options(self, options: dict[str, Any], offset: np.ndarray, steps: int):
+        cfg = self.config
+        unknown = set(options) - {"start", "target", "duration"}
+        if unknown:
+            raise ValueError(
+                f"options may hold 'start', 'target' and 'duration', got {sorted(unknown)}"
+            )
+        start = self._start_hand
+        start_angles = self._start_posture
+        if "start" in options:
+            start = _checks.finite_array("options['start']", options["start"])
+            if start.shape != (2,):
+                raise ValueError(
+                    f"options['start'] must be a hand position (x, y) in m, got {start!r}"
+                )
+            try:
+                start_angles = am.inverse_kinematics(start)
+            except ValueError as error:
+                raise ValueError(f"options['start'] is out of the arm's reach: {error}") from error
+        if "target" in options:
+            target = _checks.finite_array("options['target']", options["target"])
+            if target.shape != (2,):
+                raise ValueError(
+                    f"options['target'] must be a hand position (x, y) in m, got {target!r}"
+                )
+        else:
+            target = start + offset
+        if "duration" in options:
+            duration = _checks.positive("options['duration']", float(options["duration"]))
+            steps = cfg.steps_for(duration, "options['duration']")
+            if duration > cfg.duration_range[1] + 1e-12:
+                raise ValueError(
+                    f"options['duration'] must be <= duration_range max {cfg.duration_range[1]} s"
+                )
+            if cfg.perturbation and (
+                cfg.perturbation_window[1] * duration + cfg.pulse_duration > duration + 1e-12
+            ):
+                raise ValueError("options['duration'] is too short for the perturbation pulse")
+        if np.linalg.norm(target - start) < MIN_AMPLITUDE:
+            raise ValueError(
+                f"options['target'] must be at least {MIN_AMPLITUDE} m from the start, got "
+                f"start={start!r}, target={target!r}"
+            )
+        _check_reachable("options['target']", _segment(start, target))
+        return (
+            np.array(start, dtype=np.float64),
+            np.array(target, dtype=np.float64),
+            steps,
+            start_angles,
+        )
+
+    def _pulse_schedule(self, pulse_step: int, steps: int) -> dict[int, list[float]]:
+        """Control step -> the pulse's force (N) at its physics-step boundaries (substeps + 1)."""
+        cfg = self.config
+        onset = pulse_step * cfg.control_step
+        h = cfg.physics_step
+        schedule = {}
+        last = math.ceil((onset + cfg.pulse_duration) / cfg.control_step - 1e-9)
+        for k in range(pulse_step, min(last, steps) + 1):
+            start = k * cfg.control_step
+            schedule[k] = [cfg.pulse_force(start + i * h - onset) for i in range(cfg.substeps + 1)]
+        return schedule
+
+    def _reset_simulation(self, angles: np.ndarray) -> None:
+        mujoco = self._mujoco
+        model, data = self.model, self.data
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = angles
+        self._mocap[:] = (*self._target, 0.0)
+        self._constraints_on = True
+        model.opt.disableflags &= ~self._constraint_bit
+        mujoco.mj_forward(model, data)
+
+    # ---- episode summary ---------------------------------------------------------------------
+
+    def _trajectory_arrays(self) -> dict[str, np.ndarray]:
+        """The current episode's trajectory so far (as ``info["trajectory"]`` at its end)."""
+        return _trajectory_arrays(self._trajectory, self._control_step)
+
+    def _metrics(self, trajectory: Mapping, stable: bool) -> EpisodeMetrics:
+        extra = {"clipped_actions": float(self._clipped), "unstable": float(not stable)}
+        if self.config.target_jump:
+            extra["jump_time"] = self._jump_step * self._control_step
+        if self.config.perturbation:
+            extra["perturbation_time"] = self._pulse_step * self._control_step
+        return EpisodeMetrics(
+            partial(
+                _episode_metrics,
+                self.config,
+                trajectory,
+                np.array(self._start, dtype=np.float64),
+                np.array(self._target, dtype=np.float64),
+                self._duration,
+                self._cost,
+                self._return,
+                extra,
+            )
+        )
+
+    # ---- rendering ---------------------------------------------------------------------------
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
+            )
+            return None
+        if self.render_mode == "rgb_array":
+            if self._renderer is None:
+                self._renderer = offscreen_renderer(self.model, self._height, self._width)
+            renderer = self._renderer
+            renderer.update_scene(self.data, camera="top")
+            self._draw_paths(renderer.scene)
+            return renderer.render()
+        return self._render_human()
+
+    def _render_human(self) -> None:
+        if self._viewer is None:
+            if sys.platform == "linux" and not (
+                os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+            ):
+                raise RuntimeError("render_mode='human' needs a display; use 'rgb_array'")
+            import mujoco.viewer
+
+            self._viewer = mujoco.viewer.launch_passive(
+                self.model, self.data, show_left_ui=False, show_right_ui=False
+            )
+        viewer = self._viewer
+        with viewer.lock():
+            viewer.user_scn.ngeom = 0
+            self._draw_paths(viewer.user_scn)
+        viewer.sync()
+
+    def _draw_paths(self, scene) -> None:
+        """Add the straight start-target line (grey) and the hand's path so far (blue)."""
+        mujoco = self._mujoco
+        if not hasattr(self, "_trajectory"):
+            return  # nothing to draw before the first reset
+        z = 0.03  # above the arm's capsules (radius 0.025) so the path stays visible
+        lines = [((self._start[0], self._start[1]), self._target, 0.002, _GREY)]
+        points = [(row[0], row[1]) for row in self._trajectory]
+        lines += [(a, b, 0.003, _BLUE) for a, b in zip(points, points[1:])]
+        for a, b, width, rgba in lines:
+            if scene.ngeom >= scene.maxgeom:
+                break
+            geom = scene.geoms[scene.ngeom]
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, _ZERO3, _ZERO3, _EYE9, rgba)
+            mujoco.mjv_connector(
+                geom,
+                mujoco.mjtGeom.mjGEOM_CAPSULE,
+                width,
+                np.array([a[0], a[1], z]),
+                np.array([b[0], b[1], z]),
+            )
+            scene.ngeom += 1
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+
+# Joint-space inertia M(q2) = M0 + M1 cos q2 (kg m^2) of the segment table, as mass_matrix.
+_M22 = am.FOREARM_INERTIA + am.FOREARM_MASS * am.FOREARM_COM**2
+_M12 = (_M22, am.FOREARM_MASS * am.UPPER_ARM_LENGTH * am.FOREARM_COM)
+_M11 = (
+    am.UPPER_ARM_INERTIA
+    + am.UPPER_ARM_MASS * am.UPPER_ARM_COM**2
+    + am.FOREARM_INERTIA
+    + am.FOREARM_MASS * (am.UPPER_ARM_LENGTH**2 + am.FOREARM_COM**2),
+    2 * am.FOREARM_MASS * am.UPPER_ARM_LENGTH * am.FOREARM_COM,
+)
+# Margin on the bound of how far a joint can move in a control step (the bound is exact for the
+# continuous dynamics; the margin covers the integrator's error, ~1e-9 relative).
+_REACH_SAFETY = 1.2
+#: Peak over mean speed of the minimum-jerk reach, 15/8 (SCIENCE.md section 2).
+_PEAK_SPEED_RATIO = peak_to_mean_speed_ratio(3)
+#: The info key of the jerk term (the terms are named as in every task of the suite).
+_JERK_TERM = reward_term_names(3)[0]
+_ZERO3 = np.zeros(3)
+_EYE9 = np.eye(3).ravel()
+_GREY = np.array([0.5, 0.5, 0.5, 0.8], dtype=np.float32)
+_BLUE = np.array([0.1, 0.3, 0.9, 1.0], dtype=np.float32)
