@@ -389,8 +389,10 @@ def figure_learning_curves(model_root: Path, path: Path) -> Path | None:
     """(g) PPO learning curves (jerk_ratio and endpoint error against steps) of shipped runs."""
     curves = {}
     for folder in sorted(Path(model_root).glob("*")):
-        csv_path = folder / "training_curve.csv"
-        if csv_path.exists():
+        csv_path = next(
+            (folder / n for n in ("curve.csv", "training_curve.csv") if (folder / n).exists()), None
+        )
+        if csv_path is not None:
             with csv_path.open() as file:
                 rows = list(csv.DictReader(file))
             if rows:

@@ -33,6 +33,7 @@ from envs.analytic import peak_to_mean_speed_ratio
 from envs.metrics import movement_metrics
 from envs.reaching import (
     SPEED_TOLERANCE,
+    LazyMapping,
     RewardWeights,
     cost_normaliser,
     draw_uniforms,
@@ -484,32 +485,7 @@ def _trajectory_arrays(rows: list[tuple[float, ...]], control_step: float) -> di
     }
 
 
-class _LazyMapping(Mapping):
-    """A read-only dict computed by ``compute`` (a picklable partial) when first read."""
-
-    def __init__(self, compute: partial):
-        self._compute = compute
-        self._values: dict | None = None
-
-    def _evaluate(self) -> dict:
-        if self._values is None:
-            self._values = self._compute()
-        return self._values
-
-    def __getitem__(self, key: str):
-        return self._evaluate()[key]
-
-    def __iter__(self):
-        return iter(self._evaluate())
-
-    def __len__(self) -> int:
-        return len(self._evaluate())
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({self._evaluate()!r})"
-
-
-class EpisodeMetrics(_LazyMapping):
+class EpisodeMetrics(LazyMapping):
     """``info["metrics"]`` of one episode: a read-only dict of floats computed when first read.
 
     The smoothness metrics cost about as much as an episode of steps, so training loops that
@@ -517,7 +493,7 @@ class EpisodeMetrics(_LazyMapping):
     """
 
 
-class EpisodeTrajectory(_LazyMapping):
+class EpisodeTrajectory(LazyMapping):
     """``info["trajectory"]`` of one episode: arrays (``t``, ``pos``, ...) built when first read."""
 
 

@@ -8,7 +8,6 @@ The single environment :class:`PointReachEnv` and the vector environment
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
@@ -23,6 +22,7 @@ from envs.metrics import movement_metrics
 from envs.reaching import (
     POSITION_TOLERANCE,
     SPEED_TOLERANCE,
+    LazyMapping,
     RewardWeights,
     cost_normaliser,
     draw_uniforms,
@@ -198,48 +198,31 @@ def episode_metrics(
     return result
 
 
-class EpisodeMetrics(Mapping):
+def _metrics_values(arguments, scatter: tuple[np.ndarray, int] | None) -> dict[str, Any]:
+    """Evaluate :func:`episode_metrics`: floats for one episode, or arrays scattered to copies."""
+    values = episode_metrics(*(arguments() if callable(arguments) else arguments))
+    if scatter is None:
+        return {key: value[0].item() for key, value in values.items()}
+    index, size = scatter
+    out = {}
+    for key, value in values.items():
+        full = np.zeros(size)
+        full[index] = value
+        out[key] = full
+    return out
+
+
+class EpisodeMetrics(LazyMapping):
     """``info["metrics"]``, computed from the recorded episode(s) when first read.
 
-    Behaves as a read-only dict: of floats for one episode (``scatter=None``), or of arrays of
-    length ``scatter[1]`` holding the episodes at positions ``scatter[0]`` (zeros elsewhere) in
-    a vector environment. The spectral metrics cost about as much as a whole episode of steps,
-    so they are evaluated lazily: training loops that never read them do not pay for them.
-    It holds only arrays and the configuration (it pickles).
+    A read-only dict: of floats for one episode (``scatter=None``), or of arrays of length
+    ``scatter[1]`` holding the episodes at positions ``scatter[0]`` (zeros elsewhere) in a
+    vector environment. ``arguments`` are those of :func:`episode_metrics`, or a function that
+    returns them. Holds only arrays and the configuration (it pickles).
     """
 
     def __init__(self, arguments, scatter: tuple[np.ndarray, int] | None = None):
-        # ``arguments``: the arguments of episode_metrics, or a function that returns them.
-        self._arguments = arguments
-        self._scatter = scatter
-        self._values: dict[str, Any] | None = None
-
-    def _evaluate(self) -> dict[str, Any]:
-        if self._values is None:
-            arguments = self._arguments() if callable(self._arguments) else self._arguments
-            values = episode_metrics(*arguments)
-            if self._scatter is None:
-                self._values = {key: value[0].item() for key, value in values.items()}
-            else:
-                index, size = self._scatter
-                self._values = {}
-                for key, value in values.items():
-                    full = np.zeros(size)
-                    full[index] = value
-                    self._values[key] = full
-        return self._values
-
-    def __getitem__(self, key: str):
-        return self._evaluate()[key]
-
-    def __iter__(self):
-        return iter(self._evaluate())
-
-    def __len__(self) -> int:
-        return len(self._evaluate())
-
-    def __repr__(self) -> str:
-        return f"EpisodeMetrics({self._evaluate()!r})"
+        super().__init__(partial(_metrics_values, arguments, scatter))
 
 
 def _single_episode_arguments(config, trajectory, target, summary) -> tuple:
@@ -260,40 +243,27 @@ def _single_episode_arguments(config, trajectory, target, summary) -> tuple:
     )
 
 
-class EpisodeTrajectory(Mapping):
+def _trajectory_arrays(samples: list, step: float, order: int) -> dict[str, np.ndarray]:
+    """The recorded (state, input, target) samples as the suite's trajectory arrays."""
+    states = np.array([z for z, _, _ in samples]).transpose(0, 2, 1)  # (T, n, dim)
+    nan_row = np.full(states.shape[2], np.nan)
+    return {
+        "t": np.arange(len(samples)) * step,
+        "pos": states[:, 0],
+        "vel": states[:, 1],
+        "acc": states[:, 2] if order > 2 else np.full_like(states[:, 0], np.nan),
+        "jerk": np.array([u for _, u, _ in samples[1:]] + [nan_row]),
+        "target": np.array([target for _, _, target in samples]),
+    }
+
+
+class EpisodeTrajectory(LazyMapping):
     """``info["trajectory"]`` of one episode: arrays ``t`` (T,), ``pos``, ``vel``, ``acc``,
     ``jerk`` (the input held over the step that starts at each sample; NaN at the end) and
     ``target`` (T, dim), built from the recorded states when first read."""
 
-    KEYS = ("t", "pos", "vel", "acc", "jerk", "target")
-
     def __init__(self, samples: list, step: float, order: int):
-        self._samples, self._step, self._order = samples, step, order
-        self._arrays: dict[str, np.ndarray] | None = None
-
-    def _build(self) -> dict[str, np.ndarray]:
-        if self._arrays is None:
-            samples = self._samples
-            states = np.array([z for z, _, _ in samples]).transpose(0, 2, 1)  # (T, n, dim)
-            nan_row = np.full(states.shape[2], np.nan)
-            self._arrays = {
-                "t": np.arange(len(samples)) * self._step,
-                "pos": states[:, 0],
-                "vel": states[:, 1],
-                "acc": states[:, 2] if self._order > 2 else np.full_like(states[:, 0], np.nan),
-                "jerk": np.array([u for _, u, _ in samples[1:]] + [nan_row]),
-                "target": np.array([target for _, _, target in samples]),
-            }
-        return self._arrays
-
-    def __getitem__(self, key: str) -> np.ndarray:
-        return self._build()[key]
-
-    def __iter__(self):
-        return iter(self.KEYS)
-
-    def __len__(self) -> int:
-        return len(self.KEYS)
+        super().__init__(partial(_trajectory_arrays, samples, step, order))
 
 
 class PointReachBatch:

@@ -16,6 +16,7 @@ The point-mass and arm environments score a reach the same way (SCIENCE.md secti
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,3 +108,34 @@ def perpendicular_directions(direction: np.ndarray, u: np.ndarray) -> np.ndarray
     second = np.cross(direction, first)
     angle = 2 * np.pi * u[:, None]
     return np.cos(angle) * first + np.sin(angle) * second
+
+
+class LazyMapping(Mapping):
+    """A read-only dict computed by ``compute()`` when first read.
+
+    ``info["metrics"]`` and ``info["trajectory"]`` of the suite's environments are lazy: the
+    spectral metrics cost about as much as a whole episode of steps, and training loops that
+    never read them should not pay for them. Give ``compute`` as a ``functools.partial`` of a
+    module-level function over arrays so that the mapping pickles.
+    """
+
+    def __init__(self, compute: Callable[[], dict]):
+        self._compute = compute
+        self._values: dict | None = None
+
+    def _evaluate(self) -> dict:
+        if self._values is None:
+            self._values = self._compute()
+        return self._values
+
+    def __getitem__(self, key: str):
+        return self._evaluate()[key]
+
+    def __iter__(self):
+        return iter(self._evaluate())
+
+    def __len__(self) -> int:
+        return len(self._evaluate())
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._evaluate()!r})"
