@@ -96,7 +96,8 @@ def run_job(job: Job, out_dir: str | Path) -> str:
     import_packages(job.gym_packages)
     kwargs = {"model": job.model} if job.model else {}
     agent = agents.make(job.agent, job.env_id, **kwargs)
-    result = evaluate(agent, job.env_id, job.episodes, job.seed, agent_name=job.agent)
+    env_kwargs = getattr(agent, "env_kwargs", None) or None  # a policy's training task
+    result = evaluate(agent, job.env_id, job.episodes, job.seed, env_kwargs, agent_name=job.agent)
     out_dir = Path(out_dir)
     if result.trajectories:
         atomic_write(

@@ -34,15 +34,17 @@ class EvaluationResult:
     seed: int
     episodes: list[dict[str, float]]
     trajectories: dict[str, np.ndarray] = field(default_factory=dict)
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
 
     @property
     def summary(self) -> dict[str, dict[str, float]]:
         return summarise(self.episodes)
 
     def to_json(self) -> dict[str, Any]:
-        """The results JSON of DESIGN.md: env, agent, seed, episodes, summary."""
+        """The results JSON of DESIGN.md: env, agent, seed, episodes, summary (and env_kwargs)."""
         return {
             "env": self.env_id,
+            "env_kwargs": self.env_kwargs,
             "agent": self.agent,
             "seed": self.seed,
             "episodes": self.episodes,
@@ -129,4 +131,6 @@ def evaluate(
     finally:
         env.close()
     name = agent_name or getattr(agent, "name", type(agent).__name__)
-    return EvaluationResult(env_id, name, seed, records, _stack_trajectories(kept))
+    return EvaluationResult(
+        env_id, name, seed, records, _stack_trajectories(kept), dict(env_kwargs or {})
+    )

@@ -439,6 +439,16 @@ def _load_trajectories(jobs, out_dir: Path) -> dict[str, dict[str, dict[str, np.
     return out
 
 
+def _one_episode_per_target(tr: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The first episode that reaches for each distinct target (the centre-out figure)."""
+    if not tr:
+        return tr
+    targets = np.round(tr["target"][:, 0], 4)  # the first target of each episode (mm)
+    _, first = np.unique(targets, axis=0, return_index=True)
+    keep = np.sort(first)
+    return {k: v[keep] for k, v in tr.items()}
+
+
 def cost_order_profiles(model_root: Path) -> dict[int, tuple[np.ndarray, np.ndarray]]:
     """Normalised speed profiles of the cost-order PPO policies on the seed's 1-D reach."""
     import agents

@@ -104,8 +104,21 @@ class PointReachConfig:
             for name, value in (("perturbation_ramp", ramp), ("perturbation_hold", hold)):
                 if abs(value / h - round(value / h)) > 1e-9:
                     raise ValueError(f"{name} must be a whole number of control steps ({h} s)")
-            if self.perturbation_window[1] * dhi + 2 * ramp + hold > dhi + 1e-12:
-                raise ValueError("perturbation_window ends too late: the pulse must end within D")
+            for duration in (dlo, dhi):
+                self.check_pulse_fits(duration, "duration_range")
+
+    def check_pulse_fits(self, duration: float, name: str) -> None:
+        """The pulse, started as late as ``perturbation_window`` allows, must end within D."""
+        end = (
+            self.perturbation_window[1] * duration
+            + 2 * self.perturbation_ramp
+            + self.perturbation_hold
+        )
+        if end > duration + 1e-9:
+            raise ValueError(
+                f"{name}: a movement of {duration} s is too short for the perturbation pulse "
+                f"(it may end at {end:.3f} s); shorten perturbation_window or the pulse"
+            )
 
     def steps_for(self, duration: float, name: str = "duration") -> int:
         """Number of control steps of a movement of ``duration`` s (a whole number >= order)."""
@@ -247,20 +260,27 @@ def _trajectory_arrays(samples: list, step: float, order: int) -> dict[str, np.n
     """The recorded (state, input, target) samples as the suite's trajectory arrays."""
     states = np.array([z for z, _, _ in samples]).transpose(0, 2, 1)  # (T, n, dim)
     nan_row = np.full(states.shape[2], np.nan)
+    # The input (the n-th derivative) held over the step that starts at each sample.
+    inputs = np.array([u for _, u, _ in samples[1:]] + [nan_row])
+    derivatives = [states[:, k] for k in range(order)] + [inputs]  # orders 0..n
+    missing = np.full_like(states[:, 0], np.nan)
     return {
         "t": np.arange(len(samples)) * step,
-        "pos": states[:, 0],
-        "vel": states[:, 1],
-        "acc": states[:, 2] if order > 2 else np.full_like(states[:, 0], np.nan),
-        "jerk": np.array([u for _, u, _ in samples[1:]] + [nan_row]),
+        "pos": derivatives[0],
+        "vel": derivatives[1],
+        "acc": derivatives[2],
+        "jerk": derivatives[3] if order >= 3 else missing,  # piecewise linear for n = 2: undefined
+        "input": inputs,
         "target": np.array([target for _, _, target in samples]),
     }
 
 
 class EpisodeTrajectory(LazyMapping):
     """``info["trajectory"]`` of one episode: arrays ``t`` (T,), ``pos``, ``vel``, ``acc``,
-    ``jerk`` (the input held over the step that starts at each sample; NaN at the end) and
-    ``target`` (T, dim), built from the recorded states when first read."""
+    ``jerk``, ``input`` (the n-th derivative held over the step that starts at each sample;
+    NaN at the end) and ``target`` (T, dim), built from the recorded states when first read.
+    For cost order 3 ``jerk`` is the input; for order 2 it is NaN (the jerk of a piecewise
+    constant acceleration is a train of impulses)."""
 
     def __init__(self, samples: list, step: float, order: int):
         super().__init__(partial(_trajectory_arrays, samples, step, order))
@@ -336,7 +356,7 @@ class PointReachBatch:
             amplitude = np.linalg.norm(target - start, axis=-1)
         duration = steps * cfg.control_step
         count = len(index)
-        if count == self.copies:
+        if count == self.copies and np.array_equal(index, self._rows):
             index = slice(None)  # basic indexing is several times cheaper than fancy indexing
         self.start[index] = start
         self.target[index] = target
@@ -391,21 +411,30 @@ class PointReachBatch:
             raise ValueError(
                 f"options may hold 'start', 'target' and 'duration', got {sorted(unknown)}"
             )
+        reach = target - start  # the drawn reach: kept when only one end is fixed
         if "start" in options:
-            start = np.broadcast_to(
-                _checks.finite_array("options['start']", options["start"]), (count, cfg.dim)
-            )
+            start = self._option_point("start", options["start"], count)
+            if "target" not in options:
+                target = start + reach
         if "target" in options:
-            target = np.broadcast_to(
-                _checks.finite_array("options['target']", options["target"]), (count, cfg.dim)
-            )
+            target = self._option_point("target", options["target"], count)
+            if "start" not in options:
+                start = target - reach
         if "duration" in options:
-            duration = _checks.positive("options['duration']", float(options["duration"]))
+            try:
+                value = float(options["duration"])
+            except (TypeError, ValueError) as error:
+                raise ValueError(
+                    f"options['duration'] must be a number of seconds, got {options['duration']!r}"
+                ) from error
+            duration = _checks.positive("options['duration']", value)
             steps = np.full(count, cfg.steps_for(duration, "options['duration']"))
             if steps[0] > self.max_steps:
                 raise ValueError(
                     f"options['duration'] must be <= duration_range max {cfg.duration_range[1]} s"
                 )
+            if cfg.perturbation:
+                cfg.check_pulse_fits(duration, "options['duration']")
         amplitude = np.linalg.norm(np.asarray(target) - np.asarray(start), axis=-1)
         if np.any(amplitude <= 0):
             raise ValueError("options['start'] and options['target'] must differ (amplitude > 0)")
@@ -415,6 +444,16 @@ class PointReachBatch:
                 f"{cfg.amplitude_range[0]} m"
             )
         return np.array(start, dtype=np.float64), np.array(target, dtype=np.float64), steps
+
+    def _option_point(self, name: str, value, count: int) -> np.ndarray:
+        """``options[name]``: a position of shape (dim,) (or (count, dim)), metres."""
+        point = _checks.finite_array(f"options['{name}']", value)
+        dim = self.config.dim
+        if point.shape == (dim,):
+            return np.broadcast_to(point, (count, dim)).copy()
+        if point.shape == (count, dim):
+            return point.copy()
+        raise ValueError(f"options['{name}'] must have shape ({dim},), got {point.shape}")
 
     # ---- stepping ----------------------------------------------------------------------------
 
@@ -528,7 +567,7 @@ class PointReachBatch:
         """
         if not self.record:
             raise RuntimeError("metrics need the recorded trajectory (record=True)")
-        if len(index) == self.copies:
+        if len(index) == self.copies and np.array_equal(index, self._rows):
             # All episodes end together (the usual case): hand over the buffer, take a new one.
             recorded, self.recorded = self.recorded, np.empty_like(self.recorded)
         else:

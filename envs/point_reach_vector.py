@@ -8,6 +8,7 @@ seeded with ``s + i``, exactly as a :class:`envs.point_reach.PointReachEnv` rese
 
 from __future__ import annotations
 
+from numbers import Integral
 from typing import Any
 
 import numpy as np
@@ -75,9 +76,15 @@ class PointReachVectorEnv(VectorEnv):
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
         if seed is not None:
-            seeds = (
-                [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
-            )
+            if isinstance(seed, Integral):
+                seeds = [int(seed) + i for i in range(self.num_envs)]
+            else:
+                try:
+                    seeds = [int(s) for s in seed]
+                except (TypeError, ValueError) as error:
+                    raise ValueError(
+                        f"seed must be an int or {self.num_envs} ints, got {seed!r}"
+                    ) from error
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed must be an int or {self.num_envs} ints, got {len(seeds)}")
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
@@ -133,6 +140,11 @@ class PointReachVectorEnv(VectorEnv):
                     final_obs[i] = obs[i].copy()
                 infos["final_obs"] = final_obs
                 infos["_final_obs"] = done.copy()
+                # The ended episodes' last info, as Gymnasium's SyncVectorEnv gives it.
+                infos["final_info"] = {
+                    k: v for k, v in infos.items() if not k.startswith(("final", "_final"))
+                }
+                infos["_final_info"] = done.copy()
                 self._reset_copies(ended)
                 obs[ended] = batch.observation(ended)
         else:

@@ -10,8 +10,11 @@ The point-mass and arm environments score a reach the same way (SCIENCE.md secti
   given on the last step only;
 - ``reward_progress`` = progress_weight * (Phi(s') - Phi(s)), Phi(s) = -|x - target| / A and
   Phi = 0 at the end of the episode: a potential difference (Ng et al. 1999), so the shaping
-  adds the constant -Phi(s_0) to every return and leaves the optimal policy unchanged while it
-  gives PPO a dense signal (a terminal penalty alone does not train, SCIENCE.md section 8).
+  adds the constant -Phi(s_0) to every undiscounted return and leaves the optimal policy
+  unchanged while it gives PPO a dense signal (a terminal penalty alone does not train,
+  SCIENCE.md section 8). The invariance holds for gamma = 1, the discount these fixed-horizon
+  tasks are meant for (the shipped PPO recipe uses it); with gamma < 1 the term favours
+  closing the distance early.
 """
 
 from __future__ import annotations

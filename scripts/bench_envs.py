@@ -131,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         runner = VectorRunner(VECTOR_ID, copies)
         runner.run(0.2)
         ours, theirs, ratio = interleaved(runner, reference, args.seconds, args.rounds)
-        measured.append((f"{VECTOR_ID} (vector)", copies, ours, theirs, ratio, None))
+        measured.append((VECTOR_ID, copies, ours, theirs, ratio, None))
     reacher = float(np.median([row[3] for row in measured]))
     rows = [
         {
@@ -158,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     for row in rows:
         physics = row["physics_steps_per_control_step"]
         print(
-            f"{row['env']:<42} {row['copies']:>6} {row['steps_per_second']:>12,.0f} "
+            f"{row['env'] + (' (vector)' if row['vector'] else ''):<42} {row['copies']:>6} "
+            f"{row['steps_per_second']:>12,.0f} "
             f"{row['ratio_to_reacher']:>10.2f} {physics if physics is not None else '-':>12}"
         )
     if args.json:

@@ -34,7 +34,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--gym-packages", nargs="*", default=[], help="modules that register tasks")
     args = parser.parse_args(argv)
 
-    import gymnasium as gym
     import numpy as np
 
     import agents
@@ -43,12 +42,12 @@ def main(argv: list[str] | None = None) -> int:
     from agents.io import atomic_write, atomic_write_json
 
     try:
-        import_packages(args.gym_packages)
+        added = import_packages(args.gym_packages)
     except ImportError as error:
         parser.error(f"cannot import a --gym-packages module: {error}")
     import envs
 
-    valid_envs = sorted(set(envs.ENV_IDS) | {i for i in gym.registry if i.startswith("MinJerk/")})
+    valid_envs = sorted(set(envs.ENV_IDS) | set(added))
     _cli.check_choice(parser, "env", args.env, valid_envs)
     _cli.check_choice(parser, "agent", args.agent, agents.agents_for(args.env))
     kwargs = {}

@@ -273,3 +273,10 @@ def test_a_new_task_is_evaluated_and_benchmarked_without_editing_the_project(tmp
     )
     table = (tmp_path / "bench" / "benchmark.md").read_text()
     assert "## MinJerk/SlowReach-v0" in table and "| feedback |" in table
+
+
+def test_atomic_writes_get_the_usual_permissions(tmp_path):
+    path = atomic_write_json(tmp_path / "r.json", {"a": 1})
+    mask = os.umask(0)
+    os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~mask

@@ -246,3 +246,59 @@ def test_other_orders_name_their_cost(order, name):
         assert reward == info[f"reward_{name}"] + info["reward_terminal"] + info["reward_progress"]
         assert f"{name}_cost" in info
     assert f"{name}_ratio" in info["metrics"] and "jerk_ratio" not in info["metrics"]
+
+
+def test_fixing_one_end_keeps_the_drawn_reach():
+    env = gym.make("MinJerk/PointReach2D-v0")
+    _, drawn = env.reset(seed=0)
+    _, moved = env.reset(seed=0, options={"start": [1.0, 1.0]})
+    assert moved["amplitude"] == pytest.approx(drawn["amplitude"])
+    np.testing.assert_allclose(moved["target"] - moved["start"], drawn["target"] - drawn["start"])
+    _, aimed = env.reset(seed=0, options={"target": [0.0, 0.0]})
+    assert aimed["amplitude"] == pytest.approx(drawn["amplitude"])
+
+
+@pytest.mark.parametrize(
+    "options,match",
+    [
+        ({"start": [0.1]}, r"options\['start'\] must have shape \(2,\)"),
+        ({"target": [0.1, 0.2, 0.3]}, r"options\['target'\] must have shape \(2,\)"),
+        ({"duration": "abc"}, r"options\['duration'\] must be a number of seconds"),
+    ],
+)
+def test_malformed_options_name_the_key(options, match):
+    env = gym.make("MinJerk/PointReach2D-v0")
+    with pytest.raises(ValueError, match=match):
+        env.reset(seed=0, options=options)
+
+
+def test_a_push_must_fit_in_the_movement():
+    env = gym.make("MinJerk/PointReach2D-Perturbed-v0")
+    with pytest.raises(ValueError, match="too short for the perturbation pulse"):
+        env.reset(seed=0, options={"duration": 0.1})
+    with pytest.raises(ValueError, match="too short for the perturbation pulse"):
+        gym.make("MinJerk/PointReach2D-Perturbed-v0", duration_range=(0.1, 0.5))
+
+
+@pytest.mark.parametrize("order", [2, 3, 4])
+def test_trajectory_derivatives_are_labelled_by_order(order):
+    env = gym.make("MinJerk/PointReach1D-v0", cost_order=order)
+    env.reset(seed=0, options=SEED_OPTIONS)
+    done = False
+    rng = np.random.default_rng(0)
+    while not done:
+        _, _, done, _, info = env.step(rng.uniform(-0.3, 0.3, 1))
+    tr = info["trajectory"]
+    names = ["pos", "vel", "acc", "jerk"][:order]
+    if order == 2:
+        state = np.stack([tr["pos"][:, 0], tr["vel"][:, 0]], axis=1)
+        np.testing.assert_array_equal(tr["acc"], tr["input"])  # the held input is acceleration
+        assert np.isnan(tr["jerk"]).all()
+    else:
+        state = np.stack([tr[name][:, 0] for name in names], axis=1)
+    # Each labelled derivative follows the exact chain x^(n) = input, step by step.
+    phi, gamma = chain_integrator(order, 0.01)
+    predicted = state[:-1] @ phi.T + np.outer(tr["input"][:-1, 0], gamma)
+    np.testing.assert_allclose(predicted, state[1:], rtol=1e-9, atol=1e-12)
+    if order == 3:
+        np.testing.assert_array_equal(tr["jerk"], tr["input"])

@@ -87,3 +87,19 @@ def test_sb3_adapter_reproduces_the_single_env_and_trains():
     )
     model.learn(256)
     assert model.num_timesteps >= 256
+
+
+def test_same_step_mode_gives_final_info_and_numpy_seeds_work():
+    vector = gym.make_vec(
+        "MinJerk/PointReach1D-v0",
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=AutoresetMode.SAME_STEP,
+    )
+    vector.reset(seed=np.int64(3))
+    for _ in range(50):
+        _, _, terminations, _, infos = vector.step(np.zeros((2, 1)))
+    assert terminations.all() and infos["_final_info"].all()
+    assert infos["final_info"]["metrics"]["endpoint_error"][0] > 0
+    with pytest.raises(ValueError, match="seed must be an int"):
+        vector.reset(seed="three")
