@@ -137,16 +137,18 @@ def main(argv: list[str] | None = None) -> int:
         {
             "env": REFERENCE,
             "copies": 1,
+            "vector": False,
             "steps_per_second": reacher,
             "ratio_to_reacher": 1.0,
             "physics_steps_per_control_step": physics_steps_per_control_step(REFERENCE),
         }
     ]
-    for label, copies, ours, theirs, ratio, physics in measured:
+    for position, (env_id, copies, ours, theirs, ratio, physics) in enumerate(measured):
         rows.append(
             {
-                "env": label,
+                "env": env_id,
                 "copies": copies,
+                "vector": position >= len(envs.ENV_IDS),
                 "steps_per_second": ours,
                 "ratio_to_reacher": ratio,
                 "reacher_steps_per_second": theirs,

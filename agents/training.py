@@ -1,0 +1,940 @@
+"""PPO training of the suite's tasks: hyperparameters, run folders, callbacks, evaluation.
+
+A run folder (``scripts/train.py --out DIR``) holds::
+
+    model.zip            the final PPO model (SB3 zip; a pickle: load only trusted files)
+    vecnormalize.pkl     its VecNormalize statistics (obs and/or reward running moments)
+    config.yml           env id, preset, seed, total steps and the hyperparameters as written
+    command.txt          the command line; git_revision.txt: ``git describe``-like revision
+    curve.csv            periodic deterministic evaluation: steps, jerk_ratio, endpoint_error,
+                         success, return, ... (medians of the episodes; success, return: means)
+    training.json        steps done, wall time, steps per second, finished or interrupted
+    evaluation.json      the benchmark bars on held-out episodes (:func:`evaluate_bars`)
+    checkpoints/step_N/  model.zip + vecnormalize.pkl every ``checkpoint_freq`` steps (and on
+                         Ctrl-C / SIGTERM), each a loadable run folder for ``agents.make``
+    tb/                  TensorBoard logs (``eval/*`` holds the task's own metrics)
+
+Every file is written atomically (temp file in the same folder + ``os.replace``), so a run
+stopped at any moment leaves only complete files. Hyperparameters come from
+``hyperparams/ppo.yml`` in the rl-baselines3-zoo format (a ``default`` block merged under each
+env id's block, YAML anchors, ``normalize``, ``policy_kwargs`` as a ``dict(...)`` string,
+schedules as ``lin_<value>``), plus ``env_kwargs`` (arguments that define the task: passed to
+the training env, the evaluations and recorded for the agent) and ``train_env_kwargs`` (reward
+weights and the like, passed to the training env only: the task and its metrics stay the
+registered ones).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import pickle
+import shlex
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+#: Repository root (``agents/..``): ``hyperparams/``, ``models/`` and ``runs/`` live there.
+ROOT = Path(__file__).resolve().parent.parent
+HYPERPARAMS_PATH = ROOT / "hyperparams" / "ppo.yml"
+MODELS_DIR = ROOT / "models"
+RUNS_DIR = ROOT / "runs"
+
+#: Seed of the periodic evaluation during training (its episodes are fixed across evaluations).
+TRAINING_EVAL_SEED = 10_000
+#: Seed of the held-out benchmark episodes of :func:`evaluate_bars` (never seen in training,
+#: whose copies draw from seeds ``seed .. seed + n_envs - 1`` and their successors).
+BENCHMARK_SEED = 1_000_000
+
+#: Keys of a hyperparameter block that configure the run rather than the PPO constructor.
+RUN_KEYS = ("policy", "n_timesteps", "n_envs", "normalize", "env_kwargs", "train_env_kwargs")
+
+MODEL_FILE = "model.zip"
+STATS_FILE = "vecnormalize.pkl"
+CONFIG_FILE = "config.yml"
+CURVE_FILE = "curve.csv"
+CURVE_COLUMNS = (
+    "steps",
+    "jerk_ratio",
+    "endpoint_error",
+    "success",
+    "return",
+    "endpoint_error_rel",
+    "terminal_speed_rel",
+    "peak_speed_ratio",
+    "wall_time",
+)
+
+
+# ---- files ------------------------------------------------------------------------------------
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temp file in the same folder and ``os.replace``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with open(tmp, "wb") as handle:
+        handle.write(data)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_json(path: str | os.PathLike, value: Any) -> None:
+    atomic_write_text(path, json.dumps(value, indent=2, sort_keys=False, default=_jsonable) + "\n")
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return str(value)
+
+
+def git_revision() -> str:
+    """``<commit>`` of the repository, ``+dirty`` when the working tree has changes."""
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return commit + ("+dirty" if dirty else "")
+
+
+# ---- hyperparameters --------------------------------------------------------------------------
+
+
+def env_name(env_id: str) -> str:
+    """``MinJerk/PointReach1D-v0`` -> ``PointReach1D-v0`` (the models/ folder name)."""
+    return env_id.split("/")[-1]
+
+
+def load_hyperparams(preset: str, path: str | os.PathLike = HYPERPARAMS_PATH) -> dict[str, Any]:
+    """The block ``preset`` of the YAML file merged over its ``default`` block (raw values).
+
+    A preset is an env id (``MinJerk/PointReach1D-v0``) or another key of the file (e.g.
+    ``PointReach1D-v0-order2``, whose block sets ``env_id`` and ``env_kwargs``).
+    """
+    path = Path(path)
+    with open(path) as handle:
+        table = yaml.safe_load(handle) or {}
+    if preset not in table:
+        valid = sorted(key for key in table if key != "default")
+        raise KeyError(f"no hyperparameters for {preset!r} in {path}; presets: {valid}")
+    merged = dict(table.get("default") or {})
+    merged.update(table[preset] or {})
+    return merged
+
+
+def presets(path: str | os.PathLike = HYPERPARAMS_PATH) -> list[str]:
+    with open(path) as handle:
+        return [key for key in (yaml.safe_load(handle) or {}) if key != "default"]
+
+
+def parse_schedule(value: Any) -> float | Callable[[float], float]:
+    """``"lin_3e-4"`` -> a linear schedule 3e-4 * progress_remaining (zoo); numbers as is."""
+    if isinstance(value, str):
+        if value.startswith("lin_"):
+            initial = float(value[4:])
+
+            def schedule(progress_remaining: float) -> float:
+                return progress_remaining * initial
+
+            schedule.__qualname__ = f"linear_schedule({initial})"
+            return schedule
+        return float(value)
+    return value
+
+
+def parse_policy_kwargs(value: Any) -> dict[str, Any]:
+    """Zoo's ``policy_kwargs``: a dict, or a ``"dict(...)"`` string evaluated with ``nn``.
+
+    The string comes from the project's own YAML file (trusted), as in rl-baselines3-zoo.
+    """
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        import torch as th
+        from torch import nn
+
+        value = eval(value, {"__builtins__": {}}, {"dict": dict, "nn": nn, "th": th})
+    if not isinstance(value, Mapping):
+        raise ValueError(f"policy_kwargs must be a dict or a 'dict(...)' string, got {value!r}")
+    value = dict(value)
+    activation = value.get("activation_fn")
+    if isinstance(activation, str):
+        from torch import nn
+
+        value["activation_fn"] = getattr(nn, activation.split(".")[-1])
+    return value
+
+
+def parse_normalize(value: Any) -> dict[str, Any] | None:
+    """Zoo's ``normalize``: False/None (off), True (obs and reward) or a dict / dict string."""
+    if value in (None, False):
+        return None
+    if value is True:
+        return {}
+    if isinstance(value, str):
+        value = eval(value, {"__builtins__": {}}, {"dict": dict})
+    if not isinstance(value, Mapping):
+        raise ValueError(f"normalize must be a bool or a dict, got {value!r}")
+    return dict(value)
+
+
+def ppo_arguments(hyperparams: Mapping[str, Any]) -> dict[str, Any]:
+    """Constructor arguments of ``PPO`` from a merged block (schedules and kwargs parsed)."""
+    out = {key: value for key, value in hyperparams.items() if key not in RUN_KEYS + ("env_id",)}
+    for key in ("learning_rate", "clip_range", "clip_range_vf"):
+        if key in out:
+            out[key] = parse_schedule(out[key])
+    if "policy_kwargs" in out:
+        out["policy_kwargs"] = parse_policy_kwargs(out["policy_kwargs"])
+    return out
+
+
+# ---- environments -----------------------------------------------------------------------------
+
+
+def env_ids() -> tuple[str, ...]:
+    import envs
+
+    return tuple(envs.ENV_IDS)
+
+
+def has_native_vector_env(env_id: str) -> bool:
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+
+    return gym.spec(env_id).vector_entry_point is not None
+
+
+def make_vec_env(
+    env_id: str, num_envs: int, seed: int | None = None, env_kwargs: Mapping | None = None
+):
+    """An SB3 VecEnv of the task: the native batched env if it has one, else a DummyVecEnv.
+
+    Copy i is seeded with ``seed + i`` either way (the same episodes as ``gym.make(env_id)``
+    reset with that seed). Episodes carry ``info["episode"]`` (return, length).
+    """
+    import envs  # noqa: F401
+
+    if has_native_vector_env(env_id):
+        from agents.vec_env import make_sb3_vec_env
+
+        return make_sb3_vec_env(env_id, num_envs, seed=seed, env_kwargs=dict(env_kwargs or {}))
+    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+
+    return sb3_make_vec_env(env_id, n_envs=num_envs, seed=seed, env_kwargs=dict(env_kwargs or {}))
+
+
+# ---- evaluation -------------------------------------------------------------------------------
+
+
+def run_episodes(
+    agent: Any,
+    env_id: str,
+    episodes: int,
+    seed: int,
+    env_kwargs: Mapping | None = None,
+    copies: int | None = None,
+    venv: Any = None,
+) -> list[dict[str, float]]:
+    """``info["metrics"]`` of ``episodes`` seeded episodes (episode j uses seed ``seed + j``).
+
+    The agent acts on raw observations through SB3's ``predict`` (deterministic). Runs batches
+    of ``copies`` episodes in a VecEnv (built here unless ``venv`` is given) and keeps the first
+    episode of each copy. Episode j is the episode of ``gym.make(env_id).reset(seed=seed + j)``.
+    """
+    if copies is None:
+        copies = episodes if has_native_vector_env(env_id) else min(episodes, 16)
+    if venv is None:
+        venv = make_vec_env(env_id, copies, env_kwargs=env_kwargs)
+        owned = True
+    else:
+        owned = False
+        copies = venv.num_envs
+    records: list[dict[str, float]] = []
+    try:
+        for offset in range(0, episodes, copies):
+            want = min(copies, episodes - offset)
+            venv.seed(seed + offset)
+            obs = venv.reset()
+            got: dict[int, dict[str, float]] = {}
+            starts = np.ones(venv.num_envs, dtype=bool)
+            while len(got) < want:
+                action, _ = agent.predict(obs, episode_start=starts, deterministic=True)
+                obs, _, dones, infos = venv.step(action)
+                starts = np.asarray(dones, dtype=bool)
+                for i in np.flatnonzero(dones):
+                    if i < want and i not in got:
+                        metrics = infos[i]["metrics"]
+                        got[i] = {key: float(metrics[key]) for key in metrics}
+            records.extend(got[i] for i in range(want))
+    finally:
+        if owned:
+            venv.close()
+    return records
+
+
+def cost_ratio_name(records: Sequence[Mapping[str, float]]) -> str:
+    """The episode's cost ratio metric: ``jerk_ratio`` (order 3), ``snap_ratio``, ..."""
+    for name in ("jerk_ratio", "acceleration_ratio", "snap_ratio", "crackle_ratio", "pop_ratio"):
+        if name in records[0]:
+            return name
+    raise KeyError(f"no *_ratio cost metric in {sorted(records[0])}")
+
+
+def summarise(records: Sequence[Mapping[str, float]]) -> dict[str, float]:
+    """Medians (and means) of the metrics the bars and curves use."""
+    ratio = cost_ratio_name(records)
+    column = lambda key: np.array([r[key] for r in records], dtype=np.float64)  # noqa: E731
+    amplitude = column("amplitude")
+    error = column("endpoint_error")
+    terminal = column("terminal_speed")
+    peak = column("peak_speed")
+    out = {
+        "episodes": len(records),
+        "cost_ratio_name": ratio,
+        ratio: float(np.median(column(ratio))),
+        f"{ratio}_mean": float(np.mean(column(ratio))),
+        "endpoint_error": float(np.median(error)),
+        "endpoint_error_mean": float(np.mean(error)),
+        "endpoint_error_rel": float(np.median(error / amplitude)),
+        "terminal_speed": float(np.median(terminal)),
+        "terminal_speed_rel": float(np.median(terminal / np.maximum(peak, 1e-12))),
+        "success": float(np.mean(column("success"))),
+        "return": float(np.mean(column("return"))),
+        "peak_speed_ratio": float(np.median(column("peak_speed_ratio"))),
+        "peak_speed_ratio_mean": float(np.mean(column("peak_speed_ratio"))),
+    }
+    if ratio != "jerk_ratio":
+        out["jerk_ratio"] = out[ratio]  # the curve's generic cost column
+    return out
+
+
+#: Bars of the benchmark (issue "PPO training pipeline"), by task family.
+POINT_NOMINAL = ("PointReach1D-v0", "PointReach2D-v0", "PointReach3D-v0")
+POINT_VARIANTS = ("PointReach2D-TargetJump-v0", "PointReach2D-Perturbed-v0")
+
+
+def bars_for(name: str, summary: Mapping[str, float]) -> dict[str, dict[str, Any]]:
+    """Each bar of task ``name`` (folder name, variants like ``-order2`` use their base)."""
+
+    def bar(value: float, limit: float, above: bool = False) -> dict[str, Any]:
+        ok = value >= limit if above else value <= limit
+        return {
+            "value": value,
+            "limit": limit,
+            "pass": bool(ok),
+            "at_least" if above else "at_most": limit,
+        }
+
+    base = name
+    if name.startswith("PointReach1D-v0-order"):
+        return {"endpoint_error_rel": bar(summary["endpoint_error_rel"], 0.01)}
+    if base in POINT_NOMINAL:
+        return {
+            "endpoint_error_rel": bar(summary["endpoint_error_rel"], 0.01),
+            "terminal_speed_rel": bar(summary["terminal_speed_rel"], 0.05),
+            "success": bar(summary["success"], 0.95, above=True),
+            "jerk_ratio": bar(summary["jerk_ratio"], 1.10),
+        }
+    if base in POINT_VARIANTS:
+        return {"success": bar(summary["success"], 0.90, above=True)}
+    if base.startswith("ArmReach"):
+        out = {
+            "endpoint_error_m": bar(summary["endpoint_error"], 0.005),
+            "success": bar(summary["success"], 0.90, above=True),
+        }
+        out["jerk_ratio"] = bar(summary["jerk_ratio"], 1.5)
+        return out
+    return {}
+
+
+def evaluate_bars(
+    model_dir: str | os.PathLike,
+    episodes: int = 100,
+    seed: int = BENCHMARK_SEED,
+    write: bool = True,
+    compare_feedback: bool | None = None,
+) -> dict[str, Any]:
+    """The benchmark numbers of a run folder on ``episodes`` held-out seeded episodes.
+
+    Deterministic policy; episodes j = 0..episodes-1 use seed ``seed + j``. For the variants
+    (target jump, perturbation) the ``feedback`` agent runs on the same episodes and the jerk
+    cost is reported as the median per-episode ratio PPO / feedback. Writes
+    ``evaluation.json`` in ``model_dir`` when ``write``.
+    """
+    import agents
+    from agents.ppo import PPOAgent
+
+    model_dir = Path(model_dir)
+    agent = PPOAgent.load(model_dir)
+    env_id, env_kwargs = agent.env_id, agent.env_kwargs
+    records = run_episodes(agent, env_id, episodes, seed, env_kwargs)
+    summary = summarise(records)
+    config_path = model_dir / CONFIG_FILE
+    preset = yaml.safe_load(config_path.read_text()).get("preset") if config_path.exists() else None
+    name = env_name(preset or env_id)
+    result: dict[str, Any] = {
+        "env": env_id,
+        "env_kwargs": dict(env_kwargs),
+        "agent": "ppo",
+        "model": str(model_dir),
+        "seed": seed,
+        "episodes_count": episodes,
+        "summary": summary,
+    }
+    if compare_feedback is None:
+        compare_feedback = "TargetJump" in env_id or "Perturbed" in env_id
+    if compare_feedback:
+        import gymnasium as gym
+
+        probe = gym.make(env_id, **env_kwargs)
+        try:
+            feedback = agents.make("feedback", probe)
+        finally:
+            probe.close()
+        reference = run_episodes(feedback, env_id, episodes, seed, env_kwargs)
+        ratio = cost_ratio_name(records)
+        cost = ratio.replace("_ratio", "_cost")
+        per_episode = np.array([r[cost] / f[cost] for r, f in zip(records, reference)])
+        fsum = summarise(reference)
+        result["feedback"] = {
+            "summary": fsum,
+            "jerk_cost_ratio_to_feedback_median": float(np.median(per_episode)),
+            "jerk_cost_ratio_to_feedback_of_means": float(
+                np.mean([r[cost] for r in records]) / np.mean([f[cost] for f in reference])
+            ),
+        }
+    result["bars"] = bars_for(name, summary)
+    result["all_bars_pass"] = all(b["pass"] for b in result["bars"].values())
+    training = model_dir / "training.json"
+    if training.exists():
+        result["training"] = json.loads(training.read_text())
+    if write:
+        atomic_write_json(model_dir / "evaluation.json", result)
+    return result
+
+
+def summarise_seeds(model_dirs: Sequence[str | os.PathLike], episodes: int = 100) -> dict:
+    """Mean and 95% interval (t, n-1 dof) of the bar metrics over several training seeds."""
+    from statistics import mean, stdev
+
+    t975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571}
+    rows = []
+    for model_dir in model_dirs:
+        path = Path(model_dir) / "evaluation.json"
+        result = (
+            json.loads(path.read_text()) if path.exists() else evaluate_bars(model_dir, episodes)
+        )
+        row = dict(result["summary"])
+        if "feedback" in result:
+            row["jerk_cost_ratio_to_feedback_median"] = result["feedback"][
+                "jerk_cost_ratio_to_feedback_median"
+            ]
+        row["steps"] = result.get("training", {}).get("steps")
+        row["wall_time_s"] = result.get("training", {}).get("wall_time_s")
+        rows.append(row)
+    out: dict[str, Any] = {"runs": [str(d) for d in model_dirs], "metrics": {}}
+    for key, value in rows[0].items():
+        if not isinstance(value, (int, float)) or value is None:
+            continue
+        values = [float(r[key]) for r in rows if isinstance(r.get(key), (int, float))]
+        m = mean(values)
+        half = (
+            t975.get(len(values) - 1, 1.96) * stdev(values) / math.sqrt(len(values))
+            if len(values) > 1
+            else float("nan")
+        )
+        out["metrics"][key] = {"mean": m, "ci95": half, "values": values}
+    return out
+
+
+# ---- callbacks --------------------------------------------------------------------------------
+
+
+def _callbacks():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class MetricsEvalCallback(BaseCallback):
+        """Deterministic evaluation every ``eval_freq`` steps: TensorBoard ``eval/*`` + CSV."""
+
+        def __init__(self, run: TrainingRun, eval_freq: int, episodes: int):
+            super().__init__()
+            self.run, self.eval_freq, self.episodes = run, eval_freq, episodes
+            self.next_eval = 0
+            self._venv = None
+
+        def _on_training_start(self) -> None:
+            done = self.model.num_timesteps
+            self.next_eval = (done // self.eval_freq) * self.eval_freq
+            if done > 0:
+                self.next_eval += self.eval_freq
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next_eval:
+                self.next_eval += self.eval_freq
+                self.evaluate()
+            return True
+
+        def evaluate(self) -> dict[str, float]:
+            from agents.ppo import PPOAgent
+
+            run = self.run
+            if self._venv is None:
+                copies = (
+                    self.episodes if has_native_vector_env(run.env_id) else min(self.episodes, 8)
+                )
+                self._venv = make_vec_env(run.env_id, copies, env_kwargs=run.env_kwargs)
+            agent = PPOAgent(self.model, run.normalizer(), run.env_id, run.env_kwargs)
+            records = run_episodes(
+                agent, run.env_id, self.episodes, TRAINING_EVAL_SEED, venv=self._venv
+            )
+            summary = summarise(records)
+            for key in CURVE_COLUMNS[1:-1]:
+                self.logger.record(f"eval/{key}", summary[key])
+            ratio = summary["cost_ratio_name"]
+            self.logger.record(f"eval/{ratio}", summary[ratio])
+            self.logger.dump(self.num_timesteps)
+            row = {"steps": self.num_timesteps, **summary, "wall_time": run.wall_time()}
+            run.append_curve(row)
+            return summary
+
+        def _on_training_end(self) -> None:
+            if self._venv is not None:
+                self._venv.close()
+                self._venv = None
+
+    class CheckpointCallback(BaseCallback):
+        """Model + VecNormalize statistics every ``freq`` steps (atomic), keeping the last few."""
+
+        def __init__(self, run: TrainingRun, freq: int):
+            super().__init__()
+            self.run, self.freq = run, freq
+            self.next_save = 0
+
+        def _on_training_start(self) -> None:
+            self.next_save = (self.model.num_timesteps // self.freq + 1) * self.freq
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next_save:
+                self.next_save += self.freq
+                self.run.save_checkpoint()
+            return True
+
+    return MetricsEvalCallback, CheckpointCallback
+
+
+# ---- a training run ---------------------------------------------------------------------------
+
+
+class TrainingRun:
+    """One PPO run in a folder: build or resume, learn, checkpoint, save, evaluate."""
+
+    def __init__(
+        self,
+        out: Path,
+        env_id: str,
+        preset: str,
+        seed: int,
+        hyperparams: dict[str, Any],
+        total_timesteps: int,
+    ):
+        self.out = Path(out)
+        self.env_id = env_id
+        self.preset = preset
+        self.seed = seed
+        self.hyperparams = hyperparams
+        self.total_timesteps = int(total_timesteps)
+        self.env_kwargs = dict(hyperparams.get("env_kwargs") or {})
+        self.train_env_kwargs = {**self.env_kwargs, **(hyperparams.get("train_env_kwargs") or {})}
+        self.run_options: dict[str, int] = {}
+        self.model = None
+        self.venv = None
+        self._wall_before = 0.0  # wall time of earlier sessions of a resumed run
+        self._t0 = time.time()
+
+    # -- folder ----------------------------------------------------------------------------------
+
+    def config(self) -> dict[str, Any]:
+        return {
+            "env_id": self.env_id,
+            "preset": self.preset,
+            "seed": self.seed,
+            "n_timesteps": self.total_timesteps,
+            "env_kwargs": self.env_kwargs,
+            "hyperparams": self.hyperparams,
+            "run": self.run_options,
+        }
+
+    def write_metadata(self, argv: Sequence[str]) -> None:
+        self.out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(self.out / CONFIG_FILE, yaml.safe_dump(self.config(), sort_keys=False))
+        line = shlex.join([sys.executable, *argv])
+        history = self.out / "command.txt"
+        previous = history.read_text() if history.exists() else ""
+        atomic_write_text(history, previous + line + "\n")
+        atomic_write_text(self.out / "git_revision.txt", git_revision() + "\n")
+
+    def wall_time(self) -> float:
+        return self._wall_before + time.time() - self._t0
+
+    def normalizer(self):
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        return self.venv if isinstance(self.venv, VecNormalize) else None
+
+    def append_curve(self, row: Mapping[str, Any]) -> None:
+        path = self.out / CURVE_FILE
+        rows = read_curve(path)
+        rows = [r for r in rows if int(float(r["steps"])) < int(row["steps"])]
+        rows.append({key: row.get(key, "") for key in CURVE_COLUMNS})
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=CURVE_COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        for r in rows:
+            writer.writerow(
+                {k: (f"{float(v):.6g}" if k != "steps" and v != "" else v) for k, v in r.items()}
+            )
+        atomic_write_text(path, buffer.getvalue())
+
+    def _model_bytes(self) -> bytes:
+        buffer = io.BytesIO()
+        self.model.save(buffer)
+        return buffer.getvalue()
+
+    def _stats_bytes(self) -> bytes | None:
+        normalizer = self.normalizer()
+        return None if normalizer is None else pickle.dumps(normalizer)
+
+    def save_model(self, folder: Path) -> None:
+        """model.zip (+ vecnormalize.pkl) into ``folder`` atomically, each file."""
+        stats = self._stats_bytes()
+        if stats is not None:
+            atomic_write_bytes(folder / STATS_FILE, stats)
+        atomic_write_bytes(folder / MODEL_FILE, self._model_bytes())
+
+    def save_checkpoint(self, keep: int = 2) -> Path:
+        """checkpoints/step_N/ (model, statistics, config) created in one rename."""
+        steps = self.model.num_timesteps
+        root = self.out / "checkpoints"
+        final = root / f"step_{steps:010d}"
+        tmp = root / f".tmp_step_{steps:010d}_{os.getpid()}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir(parents=True)
+        self.save_model(tmp)
+        shutil.copy2(self.out / CONFIG_FILE, tmp / CONFIG_FILE)
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+        for old in sorted(root.glob("step_*"))[:-keep]:
+            shutil.rmtree(old, ignore_errors=True)
+        self.write_training_json(finished=False)
+        return final
+
+    def write_training_json(self, finished: bool, interrupted: bool = False) -> None:
+        steps = int(self.model.num_timesteps)
+        wall = self.wall_time()
+        atomic_write_json(
+            self.out / "training.json",
+            {
+                "env_id": self.env_id,
+                "preset": self.preset,
+                "seed": self.seed,
+                "steps": steps,
+                "n_timesteps": self.total_timesteps,
+                "wall_time_s": round(wall, 1),
+                "steps_per_second": round(steps / max(wall, 1e-9), 1),
+                "finished": finished,
+                "interrupted": interrupted,
+                "git_revision": git_revision(),
+            },
+        )
+
+    # -- build -----------------------------------------------------------------------------------
+
+    def build(self, resume_from: Path | None = None) -> None:
+        import torch
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        torch.set_num_threads(1)
+        hp = self.hyperparams
+        n_envs = int(hp.get("n_envs", 16))
+        venv = make_vec_env(self.env_id, n_envs, seed=self.seed, env_kwargs=self.train_env_kwargs)
+        normalize = parse_normalize(hp.get("normalize"))
+        arguments = ppo_arguments(hp)
+        if resume_from is not None:
+            stats = resume_from / STATS_FILE
+            if stats.exists():
+                venv = VecNormalize.load(str(stats), venv)
+                venv.training = True
+            self.venv = venv
+            self.model = PPO.load(
+                resume_from / MODEL_FILE,
+                env=venv,
+                device="cpu",
+                tensorboard_log=str(self.out / "tb"),
+                custom_objects={
+                    k: arguments[k] for k in ("learning_rate", "clip_range") if k in arguments
+                },
+            )
+            return
+        if normalize is not None:
+            normalize.setdefault("gamma", arguments.get("gamma", 0.99))
+            venv = VecNormalize(venv, **normalize)
+        self.venv = venv
+        self.model = PPO(
+            hp.get("policy", "MlpPolicy"),
+            venv,
+            seed=self.seed,
+            device="cpu",
+            verbose=0,
+            tensorboard_log=str(self.out / "tb"),
+            **arguments,
+        )
+
+    # -- learn -----------------------------------------------------------------------------------
+
+    def learn(
+        self, eval_freq: int, eval_episodes: int, checkpoint_freq: int, progress_bar: bool
+    ) -> bool:
+        """Train to ``total_timesteps``; True if finished, False if interrupted (Ctrl-C/TERM)."""
+        from stable_baselines3.common.callbacks import CallbackList
+
+        eval_cb_cls, ckpt_cb_cls = _callbacks()
+        eval_cb = eval_cb_cls(self, eval_freq, eval_episodes)
+        callbacks = CallbackList([eval_cb, ckpt_cb_cls(self, checkpoint_freq)])
+        remaining = self.total_timesteps - self.model.num_timesteps
+        previous = signal.getsignal(signal.SIGTERM)
+
+        def terminate(signum, frame):  # SIGTERM (kill, a scheduler's time limit) = Ctrl-C
+            raise KeyboardInterrupt
+
+        signal.signal(signal.SIGTERM, terminate)
+        interrupted = False
+        try:
+            if remaining > 0:
+                self.model.learn(
+                    remaining,
+                    callback=callbacks,
+                    reset_num_timesteps=self.model.num_timesteps == 0,
+                    tb_log_name="PPO",
+                    progress_bar=progress_bar,
+                )
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+        if interrupted:
+            path = self.save_checkpoint()
+            self.write_training_json(finished=False, interrupted=True)
+            print(f"interrupted at {self.model.num_timesteps} steps; checkpoint {path}")
+            return False
+        # The last periodic evaluation ran before the last update: evaluate the final model.
+        eval_cb.init_callback(self.model)
+        eval_cb.evaluate()
+        eval_cb._on_training_end()
+        self.save_model(self.out)
+        self.write_training_json(finished=True)
+        return True
+
+
+def read_curve(path: str | os.PathLike) -> list[dict[str, str]]:
+    path = Path(path)
+    if not path.exists():
+        return []
+    with open(path, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def latest_checkpoint(run_dir: Path) -> Path | None:
+    found = sorted((Path(run_dir) / "checkpoints").glob("step_*"))
+    return found[-1] if found else None
+
+
+def train(
+    env_id: str | None = None,
+    timesteps: int | None = None,
+    seed: int = 0,
+    out: str | os.PathLike | None = None,
+    resume: str | os.PathLike | None = None,
+    preset: str | None = None,
+    hyperparams_path: str | os.PathLike = HYPERPARAMS_PATH,
+    overrides: Mapping[str, Any] | None = None,
+    eval_freq: int | None = None,
+    eval_episodes: int | None = None,
+    checkpoint_freq: int | None = None,
+    progress_bar: bool = True,
+    evaluate: bool = True,
+    argv: Sequence[str] | None = None,
+) -> Path:
+    """Train (or resume) one PPO run; returns its folder. See ``scripts/train.py --help``.
+
+    ``overrides`` replace hyperparameters of the preset (tests use a tiny network). On resume
+    the run's own ``config.yml`` is authoritative; ``timesteps`` then sets a new total.
+    """
+    argv = list(sys.argv if argv is None else argv)
+    resume_from = None
+    if resume is not None:
+        run_dir = Path(resume)
+        config_path = run_dir / CONFIG_FILE
+        if not config_path.exists():
+            raise FileNotFoundError(f"--resume {run_dir}: no {CONFIG_FILE} (not a run folder)")
+        config = yaml.safe_load(config_path.read_text())
+        env_id, preset, seed = config["env_id"], config["preset"], int(config["seed"])
+        hyperparams = config["hyperparams"]
+        total = int(timesteps if timesteps is not None else config["n_timesteps"])
+        out_dir = run_dir
+        resume_from = latest_checkpoint(run_dir)
+        training_json = run_dir / "training.json"
+        if (run_dir / MODEL_FILE).exists() and (
+            resume_from is None or json.loads(training_json.read_text()).get("finished", False)
+        ):
+            resume_from = run_dir  # a finished run continues from its final model
+        if resume_from is None:
+            raise FileNotFoundError(f"--resume {run_dir}: no checkpoint and no {MODEL_FILE}")
+    else:
+        if env_id is None:
+            raise ValueError("env_id is required unless resuming")
+        preset = preset or env_id
+        hyperparams = load_hyperparams(preset, hyperparams_path)
+        hyperparams.setdefault("env_id", env_id)
+        if hyperparams["env_id"] != env_id:
+            raise ValueError(f"preset {preset!r} is for {hyperparams['env_id']!r}, not {env_id!r}")
+        hyperparams.update(overrides or {})
+        total = int(float(timesteps if timesteps is not None else hyperparams["n_timesteps"]))
+        out_dir = Path(out) if out is not None else RUNS_DIR / f"{env_name(preset)}__seed{seed}"
+    run = TrainingRun(out_dir, env_id, preset, seed, hyperparams, total)
+    native = has_native_vector_env(env_id)
+    saved = config.get("run", {}) if resume is not None else {}
+    eval_freq = int(eval_freq or saved.get("eval_freq") or (250_000 if native else 50_000))
+    eval_episodes = int(eval_episodes or saved.get("eval_episodes") or (100 if native else 20))
+    checkpoint_freq = int(
+        checkpoint_freq or saved.get("checkpoint_freq") or (1_000_000 if native else 100_000)
+    )
+    run.run_options = {
+        "eval_freq": eval_freq,
+        "eval_episodes": eval_episodes,
+        "checkpoint_freq": checkpoint_freq,
+    }
+    run.write_metadata(argv)
+    if resume_from is not None:
+        previous = (
+            json.loads((out_dir / "training.json").read_text())
+            if (out_dir / "training.json").exists()
+            else {}
+        )
+        run._wall_before = float(previous.get("wall_time_s", 0.0))
+    run.build(resume_from)
+    print(
+        f"{'resuming' if resume_from else 'training'} {env_id} (preset {preset}, seed {seed}) "
+        f"from {run.model.num_timesteps} to {total} steps -> {out_dir}",
+        flush=True,
+    )
+    finished = run.learn(eval_freq, eval_episodes, checkpoint_freq, progress_bar)
+    run.venv.close()
+    if finished and evaluate:
+        result = evaluate_bars(out_dir)
+        print(json.dumps({"summary": result["summary"], "bars": result["bars"]}, indent=1))
+    if not finished:
+        raise KeyboardInterrupt
+    return out_dir
+
+
+def export_reference(run_dir: str | os.PathLike, name: str | None = None) -> Path:
+    """Copy a finished run's shippable files to ``models/<name>/`` (no checkpoints, no tb)."""
+    run_dir = Path(run_dir)
+    config = yaml.safe_load((run_dir / CONFIG_FILE).read_text())
+    name = name or env_name(config["preset"])
+    target = MODELS_DIR / name
+    target.mkdir(parents=True, exist_ok=True)
+    for file in (
+        MODEL_FILE,
+        STATS_FILE,
+        CONFIG_FILE,
+        "command.txt",
+        "git_revision.txt",
+        CURVE_FILE,
+        "training.json",
+        "evaluation.json",
+    ):
+        if (run_dir / file).exists():
+            atomic_write_bytes(target / file, (run_dir / file).read_bytes())
+    return target
+
+
+#: Peak/mean speed ratio of the rest-to-rest optimum of order n (SCIENCE.md section 2) and the
+#: human value the seed cites (Flash & Hogan 1985).
+ANALYTIC_PEAK_SPEED_RATIO = {2: 1.5, 3: 1.875, 4: 2.1875}
+HUMAN_PEAK_SPEED_RATIO = 1.75
+
+
+def bars_table(model_dirs: Sequence[str | os.PathLike]) -> str:
+    """A markdown table of every bar of each folder's ``evaluation.json`` (value, pass)."""
+    lines = [
+        "| task | bar | value | limit | pass | steps | wall (s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for model_dir in model_dirs:
+        result = json.loads((Path(model_dir) / "evaluation.json").read_text())
+        training_info = result.get("training", {})
+        for key, bar in result["bars"].items():
+            lines.append(
+                f"| {Path(model_dir).name} | {key} | {bar['value']:.4g} | {bar['limit']} | "
+                f"{'yes' if bar['pass'] else 'NO'} | {training_info.get('steps', '')} | "
+                f"{training_info.get('wall_time_s', '')} |"
+            )
+        if "feedback" in result:
+            ratio = result["feedback"]["jerk_cost_ratio_to_feedback_median"]
+            lines.append(
+                f"| {Path(model_dir).name} | jerk cost / feedback (median) | {ratio:.4g} "
+                "| - | - | | |"
+            )
+    return "\n".join(lines)
+
+
+def cost_order_table(model_dirs: Mapping[int, str | os.PathLike]) -> str:
+    """Peak/mean speed ratio of PPO per cost order beside the analytic optimum and humans."""
+    lines = [
+        "| cost order n | PPO peak/mean speed (median) | analytic optimum | human (seed) | "
+        "cost ratio to optimum (median) | endpoint error / A (median) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for order, model_dir in sorted(model_dirs.items()):
+        summary = json.loads((Path(model_dir) / "evaluation.json").read_text())["summary"]
+        ratio = summary["cost_ratio_name"]
+        lines.append(
+            f"| {order} | {summary['peak_speed_ratio']:.4f} | {ANALYTIC_PEAK_SPEED_RATIO[order]} | "
+            f"{HUMAN_PEAK_SPEED_RATIO} | {summary[ratio]:.3f} ({ratio}) | "
+            f"{summary['endpoint_error_rel']:.4f} |"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,84 @@
+# PPO hyperparameters of minjerk-bench, in the rl-baselines3-zoo format (keyed by env id).
+# `default` is merged under every block; a block may also set `env_kwargs` (passed to the
+# environment) and, for presets that are not env ids, `env_id`.
+# Train one with:  python scripts/train.py --env MinJerk/PointReach1D-v0
+default: &default
+  policy: MlpPolicy
+  n_timesteps: !!float 12e6
+  n_envs: 64
+  normalize: "{'norm_obs': False, 'norm_reward': True}"
+  n_steps: 125
+  batch_size: 2000
+  n_epochs: 10
+  gamma: 1.0
+  gae_lambda: 0.98
+  learning_rate: lin_1e-3
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0)"
+  # The registered reward weights are kept for the point mass. Training-only weights
+  # (train_env_kwargs) were tried on the 1-D task, 12M steps, seed 0: terminal_weight 1000
+  # (registered): endpoint error 0.02% of A, jerk_ratio 1.21; 300: 0.03%, 1.38; 100: 2%, 1.01.
+
+MinJerk/PointReach1D-v0:
+  <<: *default
+
+# 2-D and 3-D learn about three times slower than 1-D (a continuum of directions instead of
+# two): 18M steps, about 17 min here.
+MinJerk/PointReach2D-v0:
+  <<: *default
+  n_timesteps: !!float 18e6
+
+MinJerk/PointReach3D-v0:
+  <<: *default
+  n_timesteps: !!float 18e6
+
+MinJerk/PointReach2D-TargetJump-v0:
+  <<: *default
+
+MinJerk/PointReach2D-Perturbed-v0:
+  <<: *default
+
+# The cost-order experiment ("why not minimum snap?"): the 1-D task with the action and the
+# scored cost moved to acceleration (n = 2) or snap (n = 4); same recipe as the jerk task.
+PointReach1D-v0-order2:
+  <<: *default
+  env_id: MinJerk/PointReach1D-v0
+  env_kwargs:
+    cost_order: 2
+
+# With snap as the action, exploration noise at log_std -2 costs ~20000 in the terminal term
+# (jerk error (j D^3/A)^2): PPO kept the point still (91% error after 12M steps). Less noise:
+PointReach1D-v0-order4:
+  <<: *default
+  env_id: MinJerk/PointReach1D-v0
+  env_kwargs:
+    cost_order: 4
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-4.0)"
+
+# The arm (MuJoCo, no native vector env: DummyVecEnv of gym.make copies). Its observation mixes
+# joint angles, activations and hand state, so observations are normalised too.
+MinJerk/ArmReach-v0: &arm
+  <<: *default
+  n_timesteps: !!float 5.5e6
+  # Training-only reward weight (the task and its metrics stay the registered ones): the
+  # registered 100 left the hand about 2 cm off after 1.6M steps; 1000 presses it to the 5 mm bar.
+  train_env_kwargs:
+    terminal_weight: 1000.0
+  n_envs: 16
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  n_steps: 128
+  batch_size: 512
+  learning_rate: lin_5e-4
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0)"
+
+# The variants get 5M steps: 5.5M took 20.9 min on the shared 2-core machine.
+MinJerk/ArmReach-TargetJump-v0:
+  <<: *arm
+  n_timesteps: !!float 5e6
+
+MinJerk/ArmReach-Perturbed-v0:
+  <<: *arm
+  n_timesteps: !!float 5e6
