@@ -7,7 +7,7 @@ TORCH_SPEC ?= torch==2.13.0
 BIN := $(VENV)/bin
 export MUJOCO_GL ?= egl
 
-.PHONY: install benchmark quick test lint
+.PHONY: install benchmark seed-example test lint
 
 install: $(VENV)/.installed
 
@@ -19,6 +19,9 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 benchmark: install
+	$(BIN)/python scripts/benchmark.py
+
+seed-example: install
 	$(BIN)/python scripts/seed_example.py
 
 test: install
