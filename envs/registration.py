@@ -36,24 +36,19 @@ ENV_IDS = POINT_ENV_IDS + ARM_ENV_IDS
 
 def register_suite() -> None:
     """Register every id once; a second call (or a second import) changes nothing."""
-    for name, kwargs in POINT_TASKS.items():
-        env_id = f"{NAMESPACE}/{name}"
-        if env_id in gym.registry:
-            continue
-        gym.register(
-            id=env_id,
-            entry_point=_POINT,
-            vector_entry_point=_POINT_VECTOR,
-            max_episode_steps=MAX_STEPS,
-            kwargs=dict(kwargs),
-        )
-    for name, kwargs in ARM_TASKS.items():
-        env_id = f"{NAMESPACE}/{name}"
-        if env_id in gym.registry:
-            continue
-        gym.register(
-            id=env_id,
-            entry_point=_ARM,
-            max_episode_steps=ARM_MAX_STEPS,
-            kwargs=dict(kwargs),
-        )
+    families = (
+        (
+            POINT_TASKS,
+            {
+                "entry_point": _POINT,
+                "vector_entry_point": _POINT_VECTOR,
+                "max_episode_steps": MAX_STEPS,
+            },
+        ),
+        (ARM_TASKS, {"entry_point": _ARM, "max_episode_steps": ARM_MAX_STEPS}),
+    )
+    for tasks, entry in families:
+        for name, kwargs in tasks.items():
+            env_id = f"{NAMESPACE}/{name}"
+            if env_id not in gym.registry:
+                gym.register(id=env_id, kwargs=dict(kwargs), **entry)
