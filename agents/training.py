@@ -194,6 +194,20 @@ def parse_policy_kwargs(value: Any) -> dict[str, Any]:
     return value
 
 
+def resolve_policy(value: Any) -> Any:
+    """Zoo's ``policy``: an SB3 name (``MlpPolicy``) or a dotted path to a policy class
+    (``agents.policies.AxisSharedPolicy``), imported here."""
+    if not isinstance(value, str) or "." not in value:
+        return value
+    import importlib
+
+    module_name, _, class_name = value.rpartition(".")
+    try:
+        return getattr(importlib.import_module(module_name), class_name)
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"policy {value!r} is not an importable class: {error}") from None
+
+
 def parse_normalize(value: Any) -> dict[str, Any] | None:
     """Zoo's ``normalize``: False/None (off), True (obs and reward) or a dict / dict string."""
     if value in (None, False):
@@ -713,7 +727,7 @@ class TrainingRun:
             venv = VecNormalize(venv, **normalize)
         self.venv = venv
         self.model = PPO(
-            hp.get("policy", "MlpPolicy"),
+            resolve_policy(hp.get("policy", "MlpPolicy")),
             venv,
             seed=self.seed,
             device="cpu",

@@ -1,0 +1,152 @@
+"""Policy networks for PPO on the point-mass tasks.
+
+``AxisSharedPolicy`` is SB3's ``ActorCriticPolicy`` with an actor that applies ONE small MLP
+to every coordinate axis: the mean action on axis i is ``f(e_i, e_i', ..., e_i^(n-1), tau, h)``
+with the same weights for every i. The point-mass dynamics and reward are the same on every
+axis (the jerk cost and the terminal error are sums over axes, the observation is the error
+relative to the current target), so the optimal controller is one scalar law applied per
+axis; weight sharing is the structural prior that states this symmetry (as a convolution
+states translation symmetry), not a change of the task. In 1-D it is a plain MLP.
+
+With ``state_dependent_std=True`` the actor also outputs, per axis, an offset to SB3's
+log standard deviation (``log_std + f_std(axis i)``), so the exploration noise may differ along
+the movement: small at the end, where noise in the last commands costs most in the terminal
+term, larger early, where it explores the cost. SB3's state-independent ``log_std`` is the
+default.
+
+The critic is ``sum_i g(axis i) + v(observation)``: a shared per-axis MLP summed over axes
+(the cost terms are sums over axes) plus an MLP of the whole observation for what is not
+separable (the progress shaping term depends on the Euclidean distance).
+
+Layout it relies on (``PointReachEnv``): observation = ``order`` blocks of ``dim`` values
+(position, velocity, ... errors, block k holds derivative k of every axis), then the time to
+go and the control step; action = ``dim`` values. ``order`` is inferred from the sizes.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+from stable_baselines3.common.policies import ActorCriticPolicy
+from torch import nn
+
+
+def _mlp(sizes: list[int], activation: type[nn.Module]) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
+        layers.append(nn.Linear(a, b))
+        if i < len(sizes) - 2:
+            layers.append(activation())
+    return nn.Sequential(*layers)
+
+
+def axis_layout(obs_size: int, dim: int) -> int:
+    """The number of derivative blocks ``order`` of a point-mass observation; ValueError if none."""
+    if dim < 1 or (obs_size - 2) % dim or (obs_size - 2) // dim < 1:
+        raise ValueError(
+            f"observation size {obs_size} does not fit the point-mass layout "
+            f"order * dim + 2 with dim = {dim} (the action size)"
+        )
+    return (obs_size - 2) // dim
+
+
+class AxisSharedExtractor(nn.Module):
+    """Actor and critic heads; ``forward_actor`` returns the mean action (batch, dim)."""
+
+    def __init__(
+        self,
+        obs_size: int,
+        dim: int,
+        net_arch: list[int],
+        activation: type[nn.Module],
+        state_dependent_std: bool = False,
+    ):
+        super().__init__()
+        self.dim = dim
+        self.order = axis_layout(obs_size, dim)
+        self.outputs = 2 if state_dependent_std else 1
+        axis_size = self.order + 2
+        self.actor = _mlp([axis_size, *net_arch, self.outputs], activation)
+        self.critic_axis = _mlp([axis_size, *net_arch, 1], activation)
+        self.critic_full = _mlp([obs_size, *net_arch, 1], activation)
+        self.latent_dim_pi = dim * self.outputs
+        self.latent_dim_vf = 1
+
+    def axes(self, obs: th.Tensor) -> th.Tensor:
+        """(batch, obs) -> (batch, dim, order + 2): each axis's derivatives, then tau and h."""
+        batch = obs.shape[0]
+        blocks = obs[:, : self.order * self.dim].reshape(batch, self.order, self.dim)
+        shared = obs[:, None, -2:].expand(batch, self.dim, 2)
+        return th.cat([blocks.transpose(1, 2), shared], dim=2)
+
+    def forward_actor(self, obs: th.Tensor) -> th.Tensor:
+        """The mean action (batch, dim), then (state_dependent_std) the log std offsets."""
+        out = self.actor(self.axes(obs))  # (batch, dim, outputs)
+        return out.transpose(1, 2).reshape(obs.shape[0], self.dim * self.outputs)
+
+    def forward_critic(self, obs: th.Tensor) -> th.Tensor:
+        per_axis = self.critic_axis(self.axes(obs)).sum(dim=1)
+        return per_axis + self.critic_full(obs)
+
+    def forward(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        return self.forward_actor(obs), self.forward_critic(obs)
+
+
+class AxisSharedPolicy(ActorCriticPolicy):
+    """PPO policy with one MLP shared by the coordinate axes (see the module docstring).
+
+    ``net_arch`` is a list of hidden sizes (default [64, 64]) used by the actor and both
+    critic parts; ``activation_fn`` defaults to tanh. Everything else is SB3's
+    ``ActorCriticPolicy`` (orthogonal initialisation, ``log_std_init``); with
+    ``state_dependent_std=True`` the log std gets a learned per-axis offset (clamped to
+    [-20, 2] in all).
+    """
+
+    def __init__(self, *args: Any, state_dependent_std: bool = False, **kwargs: Any):
+        kwargs.setdefault("activation_fn", nn.Tanh)
+        self.state_dependent_std = bool(state_dependent_std)
+        super().__init__(*args, **kwargs)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data["state_dependent_std"] = self.state_dependent_std
+        return data
+
+    def _get_action_dist_from_latent(self, latent_pi: th.Tensor):
+        if not self.state_dependent_std:
+            return super()._get_action_dist_from_latent(latent_pi)
+        dim = self.mlp_extractor.dim
+        mean, offset = latent_pi[:, :dim], latent_pi[:, dim:]
+        log_std = th.clamp(self.log_std + offset, -20.0, 2.0)
+        return self.action_dist.proba_distribution(mean, log_std)
+
+    def _build_mlp_extractor(self) -> None:
+        arch = self.net_arch
+        if isinstance(arch, dict):
+            arch = arch.get("pi", [64, 64])
+        hidden = list(arch) if arch else [64, 64]
+        self.mlp_extractor = AxisSharedExtractor(
+            self.features_dim,
+            int(self.action_space.shape[0]),
+            hidden,
+            self.activation_fn,
+            self.state_dependent_std,
+        )
+
+    def _build(self, lr_schedule) -> None:
+        super()._build(lr_schedule)
+        # The extractor already outputs the mean action and the value: no extra linear heads.
+        self.action_net = nn.Identity()
+        self.value_net = nn.Identity()
+        if self.ortho_init:  # SB3's gains for the last layers: 0.01 (policy), 1 (value)
+            for head, gain in (
+                (self.mlp_extractor.actor, 0.01),
+                (self.mlp_extractor.critic_axis, 1.0),
+                (self.mlp_extractor.critic_full, 1.0),
+            ):
+                nn.init.orthogonal_(head[-1].weight, gain=gain)
+                nn.init.zeros_(head[-1].bias)
+        self.optimizer = self.optimizer_class(
+            self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )

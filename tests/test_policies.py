@@ -1,0 +1,116 @@
+"""The axis-shared PPO policy: one law per axis, SB3-compatible, saved and loaded."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+
+import envs  # noqa: F401
+from agents.policies import AxisSharedPolicy, axis_layout
+from agents.training import resolve_policy
+
+pytest.importorskip("stable_baselines3")
+from stable_baselines3 import PPO  # noqa: E402
+
+
+def make_model(env_id: str, **policy_kwargs) -> PPO:
+    env = gym.make(env_id)
+    return PPO(
+        AxisSharedPolicy,
+        env,
+        n_steps=64,
+        batch_size=32,
+        seed=0,
+        device="cpu",
+        policy_kwargs=policy_kwargs,
+    )
+
+
+def permute_axes(obs: np.ndarray, dim: int, order: int, perm: list[int]) -> np.ndarray:
+    blocks = obs[..., : order * dim].reshape(*obs.shape[:-1], order, dim)[..., perm]
+    return np.concatenate([blocks.reshape(*obs.shape[:-1], order * dim), obs[..., -2:]], -1)
+
+
+@pytest.mark.parametrize(
+    "env_id, dim", [("MinJerk/PointReach2D-v0", 2), ("MinJerk/PointReach3D-v0", 3)]
+)
+def test_permuting_the_axes_permutes_the_action(env_id, dim):
+    model = make_model(env_id)
+    space = model.observation_space
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-1, 1, size=(16, space.shape[0])).astype(np.float32)
+    perm = list(rng.permutation(dim))
+    if perm == list(range(dim)):
+        perm = perm[::-1]
+    order = axis_layout(space.shape[0], dim)
+    action, _ = model.predict(obs, deterministic=True)
+    permuted, _ = model.predict(permute_axes(obs, dim, order, perm), deterministic=True)
+    np.testing.assert_allclose(permuted, action[:, perm], rtol=1e-5, atol=1e-7)
+
+
+def test_each_axis_sees_only_its_own_state_and_the_clock():
+    model = make_model("MinJerk/PointReach2D-v0")
+    obs = np.zeros((1, 8), np.float32)
+    obs[0, -2:] = 0.7, 0.02
+    changed = obs.copy()
+    changed[0, [1, 3, 5]] = 0.4, -0.3, 0.2  # y position, velocity, acceleration
+    a, _ = model.predict(obs, deterministic=True)
+    b, _ = model.predict(changed, deterministic=True)
+    assert a[0, 0] == pytest.approx(b[0, 0], abs=1e-7) and abs(a[0, 1] - b[0, 1]) > 1e-6
+
+
+def test_critic_is_not_constrained_to_be_separable():
+    model = make_model("MinJerk/PointReach2D-v0")
+    assert model.policy.mlp_extractor.critic_full[0].in_features == 8
+    value = model.policy.predict_values(th.zeros(3, 8))
+    assert value.shape == (3, 1)
+
+
+def test_last_layers_start_small_and_the_optimizer_holds_every_parameter():
+    model = make_model("MinJerk/PointReach2D-v0", net_arch=[32])
+    extractor = model.policy.mlp_extractor
+    assert extractor.actor[0].out_features == 32
+    assert float(extractor.actor[-1].weight.detach().abs().max()) < 0.05
+    in_optimizer = {id(p) for g in model.policy.optimizer.param_groups for p in g["params"]}
+    assert {id(p) for p in model.policy.parameters()} <= in_optimizer
+
+
+def test_trains_saves_and_loads(tmp_path):
+    model = make_model("MinJerk/PointReach2D-v0")
+    obs = np.random.default_rng(1).uniform(-1, 1, (4, 8)).astype(np.float32)
+    before, _ = model.predict(obs, deterministic=True)
+    model.learn(128)
+    after, _ = model.predict(obs, deterministic=True)
+    assert not np.allclose(before, after)
+    model.save(tmp_path / "m.zip")
+    loaded = PPO.load(tmp_path / "m.zip", device="cpu")
+    assert isinstance(loaded.policy, AxisSharedPolicy)
+    np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], after, rtol=1e-6)
+
+
+def test_observation_that_does_not_fit_the_layout_is_refused():
+    with pytest.raises(ValueError, match="order \\* dim \\+ 2"):
+        axis_layout(7, 2)
+    with pytest.raises(ValueError, match="observation size"):
+        make_model("MinJerk/ArmReach-v0")
+
+
+def test_resolve_policy_names_and_paths():
+    assert resolve_policy("MlpPolicy") == "MlpPolicy"
+    assert resolve_policy("agents.policies.AxisSharedPolicy") is AxisSharedPolicy
+    with pytest.raises(ValueError, match="agents.policies.Nope"):
+        resolve_policy("agents.policies.Nope")
+
+
+def test_state_dependent_std_varies_with_the_state_and_survives_save(tmp_path):
+    model = make_model("MinJerk/PointReach2D-v0", state_dependent_std=True, log_std_init=-2.0)
+    with th.no_grad():
+        model.policy.mlp_extractor.actor[-1].weight.normal_(0.0, 1.0)
+    obs = th.as_tensor(np.random.default_rng(2).uniform(-1, 1, (5, 8)).astype(np.float32))
+    std = model.policy.get_distribution(obs).distribution.stddev.detach().numpy()
+    assert std.shape == (5, 2) and np.ptp(std) > 1e-3
+    model.save(tmp_path / "m.zip")
+    loaded = PPO.load(tmp_path / "m.zip", device="cpu")
+    assert loaded.policy.state_dependent_std
+    again = loaded.policy.get_distribution(obs).distribution.stddev.detach().numpy()
+    np.testing.assert_allclose(again, std, rtol=1e-6)
