@@ -150,3 +150,30 @@ class AxisSharedPolicy(ActorCriticPolicy):
         self.optimizer = self.optimizer_class(
             self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
         )
+
+
+class StateStdMlpPolicy(ActorCriticPolicy):
+    """SB3's ``MlpPolicy`` with a state-dependent exploration noise, for tasks without axes.
+
+    The action head outputs the mean action and an offset to ``log_std`` (clamped to
+    [-20, 2] in all), both linear in the actor's last hidden layer; the offsets start at 0,
+    so the initial policy is SB3's. Used for the arm, whose terminal term punishes noise in the
+    last commands as the point mass's does.
+    """
+
+    def _build(self, lr_schedule) -> None:
+        super()._build(lr_schedule)
+        dim = int(self.action_space.shape[0])
+        self.action_net = nn.Linear(self.mlp_extractor.latent_dim_pi, 2 * dim)
+        if self.ortho_init:
+            nn.init.orthogonal_(self.action_net.weight, gain=0.01)
+            nn.init.zeros_(self.action_net.bias)
+        self.optimizer = self.optimizer_class(
+            self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
+
+    def _get_action_dist_from_latent(self, latent_pi: th.Tensor):
+        dim = int(self.action_space.shape[0])
+        out = self.action_net(latent_pi)
+        log_std = th.clamp(self.log_std + out[:, dim:], -20.0, 2.0)
+        return self.action_dist.proba_distribution(out[:, :dim], log_std)

@@ -114,3 +114,32 @@ def test_state_dependent_std_varies_with_the_state_and_survives_save(tmp_path):
     assert loaded.policy.state_dependent_std
     again = loaded.policy.get_distribution(obs).distribution.stddev.detach().numpy()
     np.testing.assert_allclose(again, std, rtol=1e-6)
+
+
+def test_state_std_mlp_policy_starts_as_sb3_and_learns_a_varying_noise(tmp_path):
+    from agents.policies import StateStdMlpPolicy
+
+    env = gym.make("MinJerk/ArmReach-v0")
+    model = PPO(
+        StateStdMlpPolicy,
+        env,
+        n_steps=64,
+        batch_size=32,
+        seed=0,
+        device="cpu",
+        policy_kwargs=dict(log_std_init=-3.0),
+    )
+    obs, _ = env.reset(seed=0)
+    batch = th.as_tensor(np.stack([obs, obs * 0.5]))
+    std = model.policy.get_distribution(batch).distribution.stddev.detach().numpy()
+    np.testing.assert_allclose(std, np.exp(-3.0), rtol=0.05)  # offsets start near 0
+    with th.no_grad():
+        model.policy.action_net.weight.normal_(0.0, 1.0)
+    std = model.policy.get_distribution(batch).distribution.stddev.detach().numpy()
+    assert std.shape == (2, 2) and np.ptp(std) > 1e-4
+    model.save(tmp_path / "m.zip")
+    loaded = PPO.load(tmp_path / "m.zip", device="cpu")
+    assert isinstance(loaded.policy, StateStdMlpPolicy)
+    np.testing.assert_allclose(
+        loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )
