@@ -41,6 +41,13 @@ def _mlp(sizes: list[int], activation: type[nn.Module]) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+def _check_log_std_min(value: float) -> float:
+    value = float(value)
+    if not -20.0 <= value < 2.0:
+        raise ValueError(f"log_std_min must be in [-20, 2), got {value}")
+    return value
+
+
 def axis_layout(obs_size: int, dim: int) -> int:
     """The number of derivative blocks ``order`` of a point-mass observation; ValueError if none."""
     if dim < 1 or (obs_size - 2) % dim or (obs_size - 2) // dim < 1:
@@ -99,27 +106,34 @@ class AxisSharedPolicy(ActorCriticPolicy):
     ``net_arch`` is a list of hidden sizes (default [64, 64]) used by the actor and both
     critic parts; ``activation_fn`` defaults to tanh. Everything else is SB3's
     ``ActorCriticPolicy`` (orthogonal initialisation, ``log_std_init``); with
-    ``state_dependent_std=True`` the log std gets a learned per-axis offset (clamped to
-    [-20, 2] in all).
+    ``state_dependent_std=True`` the log std gets a learned per-axis offset. The log std is
+    clamped to [``log_std_min``, 2] (default -20: no floor); a floor keeps PPO exploring.
     """
 
-    def __init__(self, *args: Any, state_dependent_std: bool = False, **kwargs: Any):
+    def __init__(
+        self,
+        *args: Any,
+        state_dependent_std: bool = False,
+        log_std_min: float = -20.0,
+        **kwargs: Any,
+    ):
         kwargs.setdefault("activation_fn", nn.Tanh)
         self.state_dependent_std = bool(state_dependent_std)
+        self.log_std_min = _check_log_std_min(log_std_min)
         super().__init__(*args, **kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data["state_dependent_std"] = self.state_dependent_std
+        data.update(state_dependent_std=self.state_dependent_std, log_std_min=self.log_std_min)
         return data
 
     def _get_action_dist_from_latent(self, latent_pi: th.Tensor):
-        if not self.state_dependent_std:
-            return super()._get_action_dist_from_latent(latent_pi)
         dim = self.mlp_extractor.dim
-        mean, offset = latent_pi[:, :dim], latent_pi[:, dim:]
-        log_std = th.clamp(self.log_std + offset, -20.0, 2.0)
-        return self.action_dist.proba_distribution(mean, log_std)
+        log_std = self.log_std
+        if self.state_dependent_std:
+            log_std = log_std + latent_pi[:, dim:]
+        log_std = th.clamp(log_std, self.log_std_min, 2.0)
+        return self.action_dist.proba_distribution(latent_pi[:, :dim], log_std)
 
     def _build_mlp_extractor(self) -> None:
         arch = self.net_arch
@@ -156,10 +170,19 @@ class StateStdMlpPolicy(ActorCriticPolicy):
     """SB3's ``MlpPolicy`` with a state-dependent exploration noise, for tasks without axes.
 
     The action head outputs the mean action and an offset to ``log_std`` (clamped to
-    [-20, 2] in all), both linear in the actor's last hidden layer; the offsets start at 0,
-    so the initial policy is SB3's. Used for the arm, whose terminal term punishes noise in the
-    last commands as the point mass's does.
+    [``log_std_min``, 2] in all; default -20), both linear in the actor's last hidden layer;
+    the offsets start at 0, so the initial policy is SB3's. Used for the arm, whose terminal
+    term punishes noise in the last commands as the point mass's does.
     """
+
+    def __init__(self, *args: Any, log_std_min: float = -20.0, **kwargs: Any):
+        self.log_std_min = _check_log_std_min(log_std_min)
+        super().__init__(*args, **kwargs)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data["log_std_min"] = self.log_std_min
+        return data
 
     def _build(self, lr_schedule) -> None:
         super()._build(lr_schedule)
@@ -175,5 +198,5 @@ class StateStdMlpPolicy(ActorCriticPolicy):
     def _get_action_dist_from_latent(self, latent_pi: th.Tensor):
         dim = int(self.action_space.shape[0])
         out = self.action_net(latent_pi)
-        log_std = th.clamp(self.log_std + out[:, dim:], -20.0, 2.0)
+        log_std = th.clamp(self.log_std + out[:, dim:], self.log_std_min, 2.0)
         return self.action_dist.proba_distribution(out[:, :dim], log_std)

@@ -25,21 +25,29 @@ default: &default
 MinJerk/PointReach1D-v0:
   <<: *default
 
-# 2-D and 3-D learn about three times slower than 1-D (a continuum of directions instead of
-# two): 18M steps, about 17 min here.
-MinJerk/PointReach2D-v0:
+# 2-D and 3-D: one MLP shared by the coordinate axes (agents/policies.py). The dynamics and the
+# reward are the same on every axis, so the optimal law is one scalar law per axis; a plain
+# MlpPolicy learned about three times slower than in 1-D (18M steps left 2-D at 6% error and
+# 3-D at 27%, seed 0).
+# The exploration noise is state-dependent (a learned per-axis offset to log_std): with
+# SB3's state-independent noise, PPO shrinks the noise everywhere to protect the terminal term
+# (sigma ~ 0.003) and then learns slowly; 2-D, seed 0: 21% error after 3M steps with it, 1.4%
+# with the state-dependent noise.
+MinJerk/PointReach2D-v0: &axes
   <<: *default
-  n_timesteps: !!float 18e6
+  policy: agents.policies.AxisSharedPolicy
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True)"
 
+# 3-D: three axes per sample make a step about 1.4x slower; 10M steps fit the 20-min budget.
 MinJerk/PointReach3D-v0:
-  <<: *default
-  n_timesteps: !!float 18e6
+  <<: *axes
+  n_timesteps: !!float 10e6
 
 MinJerk/PointReach2D-TargetJump-v0:
-  <<: *default
+  <<: *axes
 
 MinJerk/PointReach2D-Perturbed-v0:
-  <<: *default
+  <<: *axes
 
 # The cost-order experiment ("why not minimum snap?"): the 1-D task with the action and the
 # scored cost moved to acceleration (n = 2) or snap (n = 4); same recipe as the jerk task.
@@ -50,13 +58,13 @@ PointReach1D-v0-order2:
     cost_order: 2
 
 # With snap as the action, exploration noise at log_std -2 costs ~20000 in the terminal term
-# (jerk error (j D^3/A)^2): PPO kept the point still (91% error after 12M steps). Less noise:
+# (jerk error (j D^3/A)^2): with SB3's state-independent noise PPO kept the point still (91%
+# error after 12M steps at log_std -2, 72% at -4). The state-dependent noise of 2-D/3-D:
 PointReach1D-v0-order4:
-  <<: *default
+  <<: *axes
   env_id: MinJerk/PointReach1D-v0
   env_kwargs:
     cost_order: 4
-  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-4.0)"
 
 # The arm (MuJoCo, no native vector env: DummyVecEnv of gym.make copies). Its observation mixes
 # joint angles, activations and hand state, so observations are normalised too.
@@ -72,6 +80,8 @@ MinJerk/ArmReach-v0: &arm
   n_steps: 128
   batch_size: 512
   learning_rate: lin_5e-4
+  # State-dependent exploration noise, as for the point mass (agents/policies.py).
+  policy: agents.policies.StateStdMlpPolicy
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0)"
 
 # The variants get 5M steps: 5.5M took 20.9 min on the shared 2-core machine.
@@ -82,3 +92,5 @@ MinJerk/ArmReach-TargetJump-v0:
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm
   n_timesteps: !!float 5e6
+
+

@@ -143,3 +143,11 @@ def test_state_std_mlp_policy_starts_as_sb3_and_learns_a_varying_noise(tmp_path)
     np.testing.assert_allclose(
         loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
     )
+
+
+def test_log_std_floor_holds_and_bad_floor_is_refused():
+    model = make_model("MinJerk/PointReach2D-v0", log_std_init=-8.0, log_std_min=-4.0)
+    std = model.policy.get_distribution(th.zeros(2, 8)).distribution.stddev.detach().numpy()
+    np.testing.assert_allclose(std, np.exp(-4.0), rtol=1e-6)
+    with pytest.raises(ValueError, match="log_std_min must be in \\[-20, 2\\)"):
+        make_model("MinJerk/PointReach2D-v0", log_std_min=3.0)
