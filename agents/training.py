@@ -58,7 +58,15 @@ TRAINING_EVAL_SEED = 10_000
 BENCHMARK_SEED = 1_000_000
 
 #: Keys of a hyperparameter block that configure the run rather than the PPO constructor.
-RUN_KEYS = ("policy", "n_timesteps", "n_envs", "normalize", "env_kwargs", "train_env_kwargs")
+RUN_KEYS = (
+    "policy",
+    "n_timesteps",
+    "n_envs",
+    "normalize",
+    "env_kwargs",
+    "train_env_kwargs",
+    "init_from",
+)
 
 MODEL_FILE = "model.zip"
 STATS_FILE = "vecnormalize.pkl"
@@ -735,6 +743,9 @@ class TrainingRun:
             tensorboard_log=str(self.out / "tb"),
             **arguments,
         )
+        if hp.get("init_from"):
+            copied = warm_start(self.model.policy, hp["init_from"])
+            print(f"initialised {len(copied)} tensors from {hp['init_from']}", flush=True)
 
     # -- learn -----------------------------------------------------------------------------------
 
@@ -780,6 +791,43 @@ class TrainingRun:
         self.save_model(self.out)
         self.write_training_json(finished=True)
         return True
+
+
+def warm_start(policy, source: str | os.PathLike) -> list[str]:
+    """Copy the parameters of another run's policy (``init_from``) that fit ``policy``.
+
+    ``source`` is a run or model folder (relative paths from the repository root). Tensors with
+    the same name and shape are copied; ``log_std`` of another action size gets the source's
+    mean value (an axis-shared policy moves from 2-D to 3-D this way); the rest keeps its fresh
+    initialisation. Returns the names copied; ValueError if nothing fits.
+    """
+    import torch as th
+    from stable_baselines3 import PPO
+
+    folder = Path(source)
+    if not folder.is_absolute():
+        folder = ROOT / folder
+    if not (folder / MODEL_FILE).is_file():
+        raise FileNotFoundError(f"init_from {source}: no {MODEL_FILE} in {folder}")
+    theirs = PPO.load(folder / MODEL_FILE, device="cpu").policy.state_dict()
+    ours = policy.state_dict()
+    copied = [
+        name
+        for name, value in theirs.items()
+        if name != "log_std" and name in ours and ours[name].shape == value.shape
+    ]
+    if not copied:
+        raise ValueError(f"init_from {source}: no parameter of that policy fits this one")
+    with th.no_grad():
+        for name in copied:
+            ours[name].copy_(theirs[name])
+        if "log_std" in theirs and "log_std" in ours:
+            ours["log_std"].fill_(float(theirs["log_std"].mean()))
+            if ours["log_std"].shape == theirs["log_std"].shape:
+                ours["log_std"].copy_(theirs["log_std"])
+            copied.append("log_std")
+    policy.load_state_dict(ours)
+    return copied
 
 
 def read_curve(path: str | os.PathLike) -> list[dict[str, str]]:

@@ -38,10 +38,15 @@ MinJerk/PointReach2D-v0: &axes
   policy: agents.policies.AxisSharedPolicy
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True)"
 
-# 3-D: three axes per sample make a step about 1.4x slower; 10M steps fit the 20-min budget.
+# 3-D: the axis-shared policy does not depend on the number of axes, so 3-D starts from the
+# shipped 2-D policy (init_from: actor, per-axis critic and log std; the whole-observation
+# critic starts fresh) and fine-tunes with a smaller learning rate. From scratch (10M steps,
+# 20 min, seed 0) it stalled at 1.8% error, success 6%; the 2-D policy alone gets 0.38%, 88%.
 MinJerk/PointReach3D-v0:
   <<: *axes
-  n_timesteps: !!float 10e6
+  init_from: models/PointReach2D-v0
+  n_timesteps: !!float 4e6
+  learning_rate: lin_3e-4
 
 MinJerk/PointReach2D-TargetJump-v0:
   <<: *axes
@@ -80,8 +85,9 @@ MinJerk/ArmReach-v0: &arm
   n_steps: 128
   batch_size: 512
   learning_rate: lin_5e-4
-  # State-dependent exploration noise, as for the point mass (agents/policies.py).
-  policy: agents.policies.StateStdMlpPolicy
+  # SB3's state-independent noise. The state-dependent noise of the point mass
+  # (agents.policies.StateStdMlpPolicy) was worse here: seed 0, 5.5M steps: 5.2 mm, success 20%
+  # (20 fixed episodes), jerk_ratio 3.3, against 1.5 mm, 60%, 2.3.
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0)"
 
 # The variants get 5M steps: 5.5M took 20.9 min on the shared 2-core machine.

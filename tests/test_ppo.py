@@ -323,3 +323,46 @@ def test_default_model_is_the_shipped_folder():
         pytest.skip("no shipped PointReach1D-v0 policy")
     agent = agents.make("ppo", gym.make("MinJerk/PointReach1D-v0"))
     assert agent.model_dir == default_model_dir("MinJerk/PointReach1D-v0")
+
+
+# ---- warm start (init_from) -------------------------------------------------------------------
+
+
+def test_init_from_copies_an_axis_policy_into_more_axes(tmp_path):
+    axis = {"policy": "agents.policies.AxisSharedPolicy"}
+    source = tiny_run(tmp_path, "src", **axis)
+    run = training.train(
+        "MinJerk/PointReach2D-v0",
+        timesteps=256,
+        seed=0,
+        out=tmp_path / "dst",
+        overrides={**TINY, **axis, "init_from": str(source), "learning_rate": 0.0},
+        eval_freq=256,
+        eval_episodes=4,
+        checkpoint_freq=256,
+        progress_bar=False,
+        evaluate=False,
+        argv=["test"],
+    )
+    from stable_baselines3 import PPO
+
+    theirs = PPO.load(source / "model.zip", device="cpu").policy.state_dict()
+    ours = PPO.load(run / "model.zip", device="cpu").policy.state_dict()
+    for name in ("mlp_extractor.actor.0.weight", "mlp_extractor.actor.2.bias"):
+        np.testing.assert_array_equal(ours[name].numpy(), theirs[name].numpy())
+    assert ours["log_std"].shape == (2,)
+    np.testing.assert_allclose(ours["log_std"].numpy(), float(theirs["log_std"].mean()))
+    assert yaml.safe_load((run / "config.yml").read_text())["hyperparams"]["init_from"]
+
+
+def test_init_from_refuses_a_missing_or_unrelated_policy(tmp_path):
+    from stable_baselines3 import PPO
+
+    from agents.policies import AxisSharedPolicy
+
+    model = PPO(AxisSharedPolicy, gym.make("MinJerk/PointReach2D-v0"), device="cpu")
+    with pytest.raises(FileNotFoundError, match="nowhere"):
+        training.warm_start(model.policy, tmp_path / "nowhere")
+    mlp = tiny_run(tmp_path, "mlp")  # MlpPolicy: no tensor of the same name
+    with pytest.raises(ValueError, match="no parameter"):
+        training.warm_start(model.policy, mlp)
