@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import torch as th
 from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
@@ -134,6 +135,18 @@ class AxisSharedPolicy(ActorCriticPolicy):
             log_std = log_std + latent_pi[:, dim:]
         log_std = th.clamp(log_std, self.log_std_min, 2.0)
         return self.action_dist.proba_distribution(latent_pi[:, :dim], log_std)
+
+    def scale_actions(self, factor: float) -> None:
+        """Multiply the mean action and the noise by ``factor`` (a warm start from a task whose
+        action unit is ``factor`` times this one's: the same physical commands)."""
+        if not factor > 0:
+            raise ValueError(f"factor must be > 0, got {factor}")
+        last = self.mlp_extractor.actor[-1]
+        outputs = self.mlp_extractor.outputs
+        with th.no_grad():
+            last.weight[0::outputs] *= factor
+            last.bias[0::outputs] *= factor
+            self.log_std += float(np.log(factor))
 
     def _build_mlp_extractor(self) -> None:
         arch = self.net_arch

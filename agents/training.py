@@ -744,7 +744,11 @@ class TrainingRun:
             **arguments,
         )
         if hp.get("init_from"):
-            copied = warm_start(self.model.policy, hp["init_from"])
+            copied = warm_start(
+                self.model.policy,
+                hp["init_from"],
+                action_scale_of(self.env_id, self.train_env_kwargs),
+            )
             print(f"initialised {len(copied)} tensors from {hp['init_from']}", flush=True)
 
     # -- learn -----------------------------------------------------------------------------------
@@ -793,13 +797,34 @@ class TrainingRun:
         return True
 
 
-def warm_start(policy, source: str | os.PathLike) -> list[str]:
+def action_scale_of(env_id: str, env_kwargs: Mapping | None = None) -> float | None:
+    """The ``action_scale`` a task is made with (registered kwargs, then ``env_kwargs``)."""
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+
+    kwargs = {**gym.spec(env_id).kwargs, **dict(env_kwargs or {})}
+    if "action_scale" in kwargs:
+        return float(kwargs["action_scale"])
+    import inspect
+
+    from gymnasium.envs.registration import load_env_creator
+
+    creator = load_env_creator(gym.spec(env_id).entry_point)
+    default = inspect.signature(creator).parameters.get("action_scale")
+    return None if default is None else float(default.default)
+
+
+def warm_start(policy, source: str | os.PathLike, action_scale: float | None = None) -> list[str]:
     """Copy the parameters of another run's policy (``init_from``) that fit ``policy``.
 
     ``source`` is a run or model folder (relative paths from the repository root). Tensors with
     the same name and shape are copied; ``log_std`` of another action size gets the source's
     mean value (an axis-shared policy moves from 2-D to 3-D this way); the rest keeps its fresh
-    initialisation. Returns the names copied; ValueError if nothing fits.
+    initialisation. When this task's ``action_scale`` differs from the source task's (the
+    point-mass variants use 4 and 8, the nominal tasks 2), the policy's mean action and noise
+    are rescaled so that it starts with the same physical commands (``scale_actions``).
+    Returns the names copied; ValueError if nothing fits.
     """
     import torch as th
     from stable_baselines3 import PPO
@@ -827,6 +852,17 @@ def warm_start(policy, source: str | os.PathLike) -> list[str]:
                 ours["log_std"].copy_(theirs["log_std"])
             copied.append("log_std")
     policy.load_state_dict(ours)
+    if action_scale is not None and (folder / CONFIG_FILE).is_file():
+        config = yaml.safe_load((folder / CONFIG_FILE).read_text())
+        theirs_scale = action_scale_of(config["env_id"], config.get("env_kwargs"))
+        if theirs_scale is not None and theirs_scale != action_scale:
+            if not hasattr(policy, "scale_actions"):
+                raise ValueError(
+                    f"init_from {source}: its action_scale {theirs_scale} differs from "
+                    f"{action_scale} and {type(policy).__name__} cannot rescale its actions"
+                )
+            policy.scale_actions(theirs_scale / action_scale)
+            copied.append(f"actions scaled by {theirs_scale / action_scale:g}")
     return copied
 
 

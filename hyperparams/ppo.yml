@@ -48,11 +48,21 @@ MinJerk/PointReach3D-v0:
   n_timesteps: !!float 4e6
   learning_rate: lin_3e-4
 
+# The variants start from the shipped 2-D policy too, its commands rescaled to their larger
+# action unit (action_scale 8 and 4 against 2: warm_start calls scale_actions). From scratch
+# (seed 0) they learned slowly: 2D-TargetJump 49% error after 6.75M steps, 2D-Perturbed 15%
+# after 4.75M, success 0; the rescaled 2-D policy alone gets 20% / 0% and 0.94% / 52%.
 MinJerk/PointReach2D-TargetJump-v0:
   <<: *axes
+  init_from: models/PointReach2D-v0
+  n_timesteps: !!float 8e6
+  learning_rate: lin_5e-4
 
 MinJerk/PointReach2D-Perturbed-v0:
   <<: *axes
+  init_from: models/PointReach2D-v0
+  n_timesteps: !!float 6e6
+  learning_rate: lin_3e-4
 
 # The cost-order experiment ("why not minimum snap?"): the 1-D task with the action and the
 # scored cost moved to acceleration (n = 2) or snap (n = 4); same recipe as the jerk task.

@@ -151,3 +151,18 @@ def test_log_std_floor_holds_and_bad_floor_is_refused():
     np.testing.assert_allclose(std, np.exp(-4.0), rtol=1e-6)
     with pytest.raises(ValueError, match="log_std_min must be in \\[-20, 2\\)"):
         make_model("MinJerk/PointReach2D-v0", log_std_min=3.0)
+
+
+def test_scale_actions_scales_the_mean_and_the_noise():
+    model = make_model("MinJerk/PointReach2D-v0", state_dependent_std=True, log_std_init=-2.0)
+    with th.no_grad():
+        model.policy.mlp_extractor.actor[-1].weight.normal_(0.0, 0.5)
+    obs = th.as_tensor(np.random.default_rng(3).uniform(-1, 1, (4, 8)).astype(np.float32))
+    before = model.policy.get_distribution(obs).distribution
+    mean, std = before.mean.detach().numpy(), before.stddev.detach().numpy()
+    model.policy.scale_actions(0.25)
+    after = model.policy.get_distribution(obs).distribution
+    np.testing.assert_allclose(after.mean.detach().numpy(), 0.25 * mean, rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(after.stddev.detach().numpy(), 0.25 * std, rtol=1e-5)
+    with pytest.raises(ValueError, match="factor must be > 0"):
+        model.policy.scale_actions(0.0)

@@ -366,3 +366,30 @@ def test_init_from_refuses_a_missing_or_unrelated_policy(tmp_path):
     mlp = tiny_run(tmp_path, "mlp")  # MlpPolicy: no tensor of the same name
     with pytest.raises(ValueError, match="no parameter"):
         training.warm_start(model.policy, mlp)
+
+
+def test_init_from_rescales_to_the_variants_action_unit():
+    from stable_baselines3 import PPO
+
+    from agents.policies import AxisSharedPolicy
+
+    source = training.MODELS_DIR / "PointReach2D-v0"
+    kwargs = {"state_dependent_std": True, "log_std_init": -2.0}
+    model = PPO(
+        AxisSharedPolicy,
+        gym.make("MinJerk/PointReach2D-TargetJump-v0"),
+        device="cpu",
+        policy_kwargs=kwargs,
+    )
+    scale = training.action_scale_of("MinJerk/PointReach2D-TargetJump-v0")
+    assert (scale, training.action_scale_of("MinJerk/PointReach2D-v0")) == (8.0, 2.0)
+    copied = training.warm_start(model.policy, source, scale)
+    assert copied[-1] == "actions scaled by 0.25"
+    obs = np.random.default_rng(0).uniform(-1, 1, (5, 8)).astype(np.float32)
+    theirs = PPO.load(source / "model.zip", device="cpu")
+    np.testing.assert_allclose(
+        model.predict(obs, deterministic=True)[0],
+        0.25 * theirs.predict(obs, deterministic=True)[0],
+        rtol=1e-5,
+        atol=1e-7,
+    )
