@@ -26,6 +26,7 @@ registered ones).
 
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import json
@@ -66,6 +67,7 @@ RUN_KEYS = (
     "env_kwargs",
     "train_env_kwargs",
     "init_from",
+    "critic_warmup",
 )
 
 MODEL_FILE = "model.zip"
@@ -572,7 +574,34 @@ def _callbacks():
                 self.run.save_checkpoint()
             return True
 
-    return MetricsEvalCallback, CheckpointCallback
+    class CriticWarmupCallback(BaseCallback):
+        """Only the value function learns until ``until`` steps (a warm-started actor is kept
+        while the fresh critic catches up); SB3 skips parameters without gradients."""
+
+        def __init__(self, until: int):
+            super().__init__()
+            self.until = int(until)
+
+        def _set(self) -> None:
+            train_actor = self.model.num_timesteps >= self.until
+            for name, parameter in self.model.policy.named_parameters():
+                if name == "log_std" or name.startswith(ACTOR_PARAMETER_PREFIXES):
+                    parameter.requires_grad_(train_actor)
+
+        def _on_training_start(self) -> None:
+            self._set()
+
+        def _on_rollout_end(self) -> None:
+            self._set()
+
+        def _on_step(self) -> bool:
+            return True
+
+    return MetricsEvalCallback, CheckpointCallback, CriticWarmupCallback
+
+
+#: Parameters of the actor (the mean action and its noise) in SB3's and this project's policies.
+ACTOR_PARAMETER_PREFIXES = ("mlp_extractor.actor.", "mlp_extractor.policy_net.", "action_net.")
 
 
 # ---- a training run ---------------------------------------------------------------------------
@@ -733,6 +762,8 @@ class TrainingRun:
         if normalize is not None:
             normalize.setdefault("gamma", arguments.get("gamma", 0.99))
             venv = VecNormalize(venv, **normalize)
+            if hp.get("init_from"):
+                warm_start_statistics(venv, hp["init_from"])
         self.venv = venv
         self.model = PPO(
             resolve_policy(hp.get("policy", "MlpPolicy")),
@@ -759,9 +790,12 @@ class TrainingRun:
         """Train to ``total_timesteps``; True if finished, False if interrupted (Ctrl-C/TERM)."""
         from stable_baselines3.common.callbacks import CallbackList
 
-        eval_cb_cls, ckpt_cb_cls = _callbacks()
+        eval_cb_cls, ckpt_cb_cls, warmup_cb_cls = _callbacks()
         eval_cb = eval_cb_cls(self, eval_freq, eval_episodes)
-        callbacks = CallbackList([eval_cb, ckpt_cb_cls(self, checkpoint_freq)])
+        callback_list = [eval_cb, ckpt_cb_cls(self, checkpoint_freq)]
+        if self.hyperparams.get("critic_warmup"):
+            callback_list.append(warmup_cb_cls(int(float(self.hyperparams["critic_warmup"]))))
+        callbacks = CallbackList(callback_list)
         remaining = self.total_timesteps - self.model.num_timesteps
         previous = signal.getsignal(signal.SIGTERM)
 
@@ -797,6 +831,26 @@ class TrainingRun:
         return True
 
 
+def _source_folder(source: str | os.PathLike) -> Path:
+    folder = Path(source)
+    return folder if folder.is_absolute() else ROOT / folder
+
+
+def warm_start_statistics(venv, source: str | os.PathLike) -> bool:
+    """Start ``venv`` (a VecNormalize) from the source run's reward scale (and its observation
+    moments when they have the same shape); False if the source has no statistics."""
+    path = _source_folder(source) / STATS_FILE
+    if not path.is_file():
+        return False
+    with open(path, "rb") as handle:
+        theirs = pickle.load(handle)
+    venv.ret_rms = copy.deepcopy(theirs.ret_rms)
+    if getattr(venv, "norm_obs", False) and getattr(theirs, "norm_obs", False):
+        if theirs.obs_rms.mean.shape == venv.obs_rms.mean.shape:
+            venv.obs_rms = copy.deepcopy(theirs.obs_rms)
+    return True
+
+
 def action_scale_of(env_id: str, env_kwargs: Mapping | None = None) -> float | None:
     """The ``action_scale`` a task is made with (registered kwargs, then ``env_kwargs``)."""
     import gymnasium as gym
@@ -829,9 +883,7 @@ def warm_start(policy, source: str | os.PathLike, action_scale: float | None = N
     import torch as th
     from stable_baselines3 import PPO
 
-    folder = Path(source)
-    if not folder.is_absolute():
-        folder = ROOT / folder
+    folder = _source_folder(source)
     if not (folder / MODEL_FILE).is_file():
         raise FileNotFoundError(f"init_from {source}: no {MODEL_FILE} in {folder}")
     theirs = PPO.load(folder / MODEL_FILE, device="cpu").policy.state_dict()

@@ -45,6 +45,7 @@ MinJerk/PointReach2D-v0: &axes
 MinJerk/PointReach3D-v0:
   <<: *axes
   init_from: models/PointReach2D-v0
+  critic_warmup: !!float 1e6
   n_timesteps: !!float 4e6
   learning_rate: lin_3e-4
 
@@ -55,12 +56,14 @@ MinJerk/PointReach3D-v0:
 MinJerk/PointReach2D-TargetJump-v0:
   <<: *axes
   init_from: models/PointReach2D-v0
+  critic_warmup: !!float 1e6
   n_timesteps: !!float 8e6
   learning_rate: lin_5e-4
 
 MinJerk/PointReach2D-Perturbed-v0:
   <<: *axes
   init_from: models/PointReach2D-v0
+  critic_warmup: !!float 1e6
   n_timesteps: !!float 6e6
   learning_rate: lin_3e-4
 
