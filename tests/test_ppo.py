@@ -393,3 +393,18 @@ def test_init_from_rescales_to_the_variants_action_unit():
         rtol=1e-5,
         atol=1e-7,
     )
+
+
+def test_critic_warmup_keeps_the_warm_started_actor(tmp_path):
+    from stable_baselines3 import PPO
+
+    source = tiny_run(tmp_path, "src")
+    run = tiny_run(tmp_path, "dst", init_from=str(source), critic_warmup=10_000, learning_rate=1e-3)
+    theirs = PPO.load(source / "model.zip", device="cpu").policy.state_dict()
+    ours = PPO.load(run / "model.zip", device="cpu").policy.state_dict()
+    for name in ours:
+        same = np.array_equal(ours[name].numpy(), theirs[name].numpy())
+        if name == "log_std" or name.startswith(training.ACTOR_PARAMETER_PREFIXES):
+            assert same, name
+        elif name.startswith("mlp_extractor.value_net.0."):
+            assert not same, name
