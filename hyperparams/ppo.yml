@@ -39,33 +39,32 @@ MinJerk/PointReach2D-v0: &axes
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True)"
 
 # 3-D: the axis-shared policy does not depend on the number of axes, so 3-D starts from the
-# shipped 2-D policy (init_from: actor, per-axis critic and log std; the whole-observation
-# critic starts fresh) and fine-tunes with a smaller learning rate. From scratch (10M steps,
-# 20 min, seed 0) it stalled at 1.8% error, success 6%; the 2-D policy alone gets 0.38%, 88%.
+# shipped 2-D policy (init_from: actor, per-axis critic, log std and reward scale; the
+# whole-observation critic starts fresh), lets only the critic learn for 1M steps
+# (critic_warmup), then fine-tunes with a small learning rate. Seed 0: from scratch, 10M steps
+# (20 min) stalled at 1.8% error, success 6%; the 2-D policy alone gets 0.38%, 88%; fine-tuning
+# at lin_3e-4 undid it within 250k steps (2.2% error; 10% without the critic warm-up): PPO's
+# precision comes from the end of its learning-rate decay.
 MinJerk/PointReach3D-v0:
   <<: *axes
   init_from: models/PointReach2D-v0
   critic_warmup: !!float 1e6
   n_timesteps: !!float 4e6
-  learning_rate: lin_3e-4
+  learning_rate: lin_5e-5
 
-# The variants start from the shipped 2-D policy too, its commands rescaled to their larger
-# action unit (action_scale 8 and 4 against 2: warm_start calls scale_actions). From scratch
-# (seed 0) they learned slowly: 2D-TargetJump 49% error after 6.75M steps, 2D-Perturbed 15%
-# after 4.75M, success 0; the rescaled 2-D policy alone gets 20% / 0% and 0.94% / 52%.
 MinJerk/PointReach2D-TargetJump-v0:
   <<: *axes
-  init_from: models/PointReach2D-v0
-  critic_warmup: !!float 1e6
-  n_timesteps: !!float 8e6
-  learning_rate: lin_5e-4
 
+# The perturbed task starts from the shipped 2-D policy too, its commands rescaled to the
+# larger action unit (action_scale 4 against 2: warm_start calls scale_actions). From scratch
+# (seed 0) it learned slowly (15% error after 4.75M steps, success 0); the rescaled 2-D policy
+# alone gets 0.94% error, success 52%.
 MinJerk/PointReach2D-Perturbed-v0:
   <<: *axes
   init_from: models/PointReach2D-v0
   critic_warmup: !!float 1e6
   n_timesteps: !!float 6e6
-  learning_rate: lin_3e-4
+  learning_rate: lin_1e-4
 
 # The cost-order experiment ("why not minimum snap?"): the 1-D task with the action and the
 # scored cost moved to acceleration (n = 2) or snap (n = 4); same recipe as the jerk task.
