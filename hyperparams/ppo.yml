@@ -52,8 +52,12 @@ MinJerk/PointReach3D-v0:
   n_timesteps: !!float 4e6
   learning_rate: lin_5e-5
 
+# The target-jump task keeps the plain recipe of the shipped policy (MlpPolicy, 12M steps:
+# median error 57% of A). Tried with the 2-D recipe, seed 0: from scratch 49% error after 6.75M
+# steps; warm-started from the rescaled 2-D policy (20% error alone) with critic_warmup 1M and
+# lin_5e-4, the fine-tune fell to 130% within 2.75M steps.
 MinJerk/PointReach2D-TargetJump-v0:
-  <<: *axes
+  <<: *default
 
 # The perturbed task starts from the shipped 2-D policy too, its commands rescaled to the
 # larger action unit (action_scale 4 against 2: warm_start calls scale_actions). From scratch
@@ -75,13 +79,14 @@ PointReach1D-v0-order2:
     cost_order: 2
 
 # With snap as the action, exploration noise at log_std -2 costs ~20000 in the terminal term
-# (jerk error (j D^3/A)^2): with SB3's state-independent noise PPO kept the point still (91%
-# error after 12M steps at log_std -2, 72% at -4). The state-dependent noise of 2-D/3-D:
+# (jerk error (j D^3/A)^2): PPO kept the point still (91% error after 12M steps at log_std -2;
+# 72% at -4, the shipped preset; the 2-D recipe's state-dependent noise: 100% after 4.25M).
 PointReach1D-v0-order4:
-  <<: *axes
+  <<: *default
   env_id: MinJerk/PointReach1D-v0
   env_kwargs:
     cost_order: 4
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-4.0)"
 
 # The arm (MuJoCo, no native vector env: DummyVecEnv of gym.make copies). Its observation mixes
 # joint angles, activations and hand state, so observations are normalised too.

@@ -408,3 +408,12 @@ def test_critic_warmup_keeps_the_warm_started_actor(tmp_path):
             assert same, name
         elif name.startswith("mlp_extractor.value_net.0."):
             assert not same, name
+
+
+@pytest.mark.parametrize("folder", shipped(), ids=lambda p: p.name)
+def test_shipped_policy_was_trained_with_the_committed_recipe(folder):
+    """`scripts/train.py --env ID` (or `--preset`) reproduces it: same hyperparameters, seed 0."""
+    config = yaml.safe_load((folder / "config.yml").read_text())
+    committed = training.load_hyperparams(config["preset"])
+    committed.setdefault("env_id", config["env_id"])
+    assert config["hyperparams"] == committed and config["seed"] == 0
