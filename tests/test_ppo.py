@@ -273,7 +273,6 @@ def test_every_task_has_a_shipped_reference_policy():
 #: Shipped policies known to miss the endpoint-error bar (median on the 100 benchmark
 #: episodes, see docs/training.md); strict, so a retrained policy that passes is noticed.
 SHORT_OF_THE_BAR = {
-    "PointReach3D-v0": "median endpoint error 27% of A after 18M steps",
     "PointReach2D-TargetJump-v0": "median endpoint error 57% of A after 12M steps",
     "PointReach2D-Perturbed-v0": "median endpoint error 33% of A after 12M steps",
     "PointReach1D-v0-order4": "median endpoint error 72% of A after 12M steps",
