@@ -52,12 +52,18 @@ MinJerk/PointReach3D-v0:
   n_timesteps: !!float 4e6
   learning_rate: lin_5e-5
 
-# The target-jump task keeps the plain recipe of the shipped policy (MlpPolicy, 12M steps:
-# median error 57% of A). Tried with the 2-D recipe, seed 0: from scratch 49% error after 6.75M
-# steps; warm-started from the rescaled 2-D policy (20% error alone) with critic_warmup 1M and
-# lin_5e-4, the fine-tune fell to 130% within 2.75M steps.
+# The target-jump task starts from the shipped 2-D policy as well (commands rescaled from
+# action_scale 2 to 8); the fine-tune barely moves it (fixed episodes: 17.8% error of A before,
+# 17.2% after 6M steps). Seed 0, tried: the plain recipe (MlpPolicy, 12M steps): 58% error
+# (held out); the 2-D recipe from scratch: 49% after 6.75M steps; warm-started at lin_5e-4:
+# 130% within 2.75M steps; at lin_2e-4 (8M steps): the return rose (-11400 -> -7500) while
+# the error grew to 26%. No variant stops on the jumped target (success 0).
 MinJerk/PointReach2D-TargetJump-v0:
-  <<: *default
+  <<: *axes
+  init_from: models/PointReach2D-v0
+  critic_warmup: !!float 1e6
+  n_timesteps: !!float 6e6
+  learning_rate: lin_5e-5
 
 # The perturbed task starts from the shipped 2-D policy too, its commands rescaled to the
 # larger action unit (action_scale 4 against 2: warm_start calls scale_actions). From scratch
