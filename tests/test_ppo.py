@@ -14,6 +14,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
 import yaml
 
 import agents
@@ -143,6 +144,48 @@ def test_tiny_training_run_saves_loads_and_evaluates(tmp_path):
     assert len(records) == 4 and all("jerk_ratio" in r for r in records)
     result = training.evaluate_bars(run, episodes=4)
     assert (run / "evaluation.json").is_file() and "endpoint_error_rel" in result["bars"]
+
+
+@pytest.mark.parametrize(
+    "env_id, overrides",
+    [
+        ("MinJerk/PointReach1D-v0", {}),
+        (
+            "MinJerk/PointReach2D-v0",
+            {
+                "policy": "agents.policies.AxisSharedPolicy",
+                "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.Tanh, "
+                "state_dependent_std=True)",
+            },
+        ),
+        ("MinJerk/ArmReach-v0", {"normalize": "{'norm_obs': True, 'norm_reward': True}"}),
+    ],
+    ids=["point-1d", "point-2d-axis", "arm"],
+)
+def test_same_seed_trains_the_same_policy(tmp_path, env_id, overrides):
+    """Same seed, same result: two runs of one recipe end with identical parameters."""
+
+    def run(name: str, seed: int) -> dict:
+        folder = training.train(
+            env_id,
+            timesteps=512,
+            seed=seed,
+            out=tmp_path / name,
+            overrides={**TINY, **overrides},
+            eval_freq=10**9,
+            eval_episodes=1,
+            checkpoint_freq=10**9,
+            progress_bar=False,
+            evaluate=False,
+            argv=["test"],
+        )
+        return PPOAgent.load(folder).model.policy.state_dict()
+
+    first, again, other = run("a", 0), run("b", 0), run("c", 1)
+    assert first.keys() == again.keys()
+    for key in first:
+        assert torch.equal(first[key], again[key]), key
+    assert any(not torch.equal(first[k], other[k]) for k in first)  # the seed matters
 
 
 def test_agent_applies_saved_observation_statistics(tmp_path):
