@@ -275,7 +275,10 @@ def make_vec_env(
         return make_sb3_vec_env(env_id, num_envs, seed=seed, env_kwargs=dict(env_kwargs or {}))
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 
-    return sb3_make_vec_env(env_id, n_envs=num_envs, seed=seed, env_kwargs=dict(env_kwargs or {}))
+    # SB3 asks for render_mode="rgb_array" unless told otherwise; training never renders, and
+    # an env without rendering (the point mass) refuses that mode.
+    kwargs = {"render_mode": None, **dict(env_kwargs or {})}
+    return sb3_make_vec_env(env_id, n_envs=num_envs, seed=seed, env_kwargs=kwargs)
 
 
 # ---- evaluation -------------------------------------------------------------------------------
@@ -946,13 +949,19 @@ def train(
     progress_bar: bool = True,
     evaluate: bool = True,
     argv: Sequence[str] | None = None,
+    gym_packages: Sequence[str] = (),
 ) -> Path:
     """Train (or resume) one PPO run; returns its folder. See ``scripts/train.py --help``.
 
     ``overrides`` replace hyperparameters of the preset (tests use a tiny network). On resume
     the run's own ``config.yml`` is authoritative; ``timesteps`` then sets a new total.
+    ``gym_packages`` are modules imported first that register further tasks (a task added
+    outside the project); they are recorded in ``config.yml`` and imported again on resume.
     """
+    from agents.benchmark import import_packages
+
     argv = list(sys.argv if argv is None else argv)
+    gym_packages = list(gym_packages)
     resume_from = None
     if resume is not None:
         run_dir = Path(resume)
@@ -960,6 +969,10 @@ def train(
         if not config_path.exists():
             raise FileNotFoundError(f"--resume {run_dir}: no {CONFIG_FILE} (not a run folder)")
         config = yaml.safe_load(config_path.read_text())
+        saved_packages = config.get("run", {}).get("gym_packages", [])
+        gym_packages = list(dict.fromkeys([*saved_packages, *gym_packages]))
+    import_packages(gym_packages)
+    if resume is not None:
         env_id, preset, seed = config["env_id"], config["preset"], int(config["seed"])
         hyperparams = config["hyperparams"]
         total = int(timesteps if timesteps is not None else config["n_timesteps"])
@@ -996,6 +1009,8 @@ def train(
         "eval_episodes": eval_episodes,
         "checkpoint_freq": checkpoint_freq,
     }
+    if gym_packages:
+        run.run_options["gym_packages"] = gym_packages
     run.write_metadata(argv)
     if resume_from is not None:
         previous = (

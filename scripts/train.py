@@ -4,6 +4,8 @@
     python scripts/train.py --env MinJerk/PointReach1D-v0 --seed 1 --out runs/p1d_s1
     python scripts/train.py --resume runs/p1d_s1                      # continue a stopped run
     python scripts/train.py --env MinJerk/PointReach1D-v0 --preset PointReach1D-v0-order4
+    python scripts/train.py --gym-packages my_tasks --env MinJerk/SlowReach-v0 --preset P \
+        --hyperparams my_ppo.yml                                        # a task of your own
 
 The run folder gets the model, its VecNormalize statistics, config.yml, the command line,
 the git revision, checkpoints, TensorBoard logs (``tensorboard --logdir DIR/tb``), the
@@ -56,7 +58,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--no-evaluate", action="store_true", help="skip the final benchmark evaluation"
     )
+    parser.add_argument(
+        "--gym-packages",
+        nargs="*",
+        default=[],
+        help="modules that register more tasks (recorded in config.yml for --resume)",
+    )
     args = parser.parse_args(argv)
+    from agents.benchmark import import_packages
+
+    try:
+        ids = sorted(set(ids) | set(import_packages(args.gym_packages)))
+    except ImportError as error:
+        parser.error(f"cannot import a --gym-packages module: {error}")
     if args.resume is None:
         if args.env is None:
             parser.error("--env is required (or --resume DIR); valid ids: " + ", ".join(ids))
@@ -81,6 +95,7 @@ def main(argv: list[str] | None = None) -> int:
             progress_bar=not args.no_progress,
             evaluate=not args.no_evaluate,
             argv=["scripts/train.py", *argv],
+            gym_packages=args.gym_packages,
         )
     except KeyboardInterrupt:
         return 130

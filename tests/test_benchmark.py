@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 import agents
 from agents.benchmark import Job, plan_jobs, run_jobs
@@ -273,6 +274,61 @@ def test_a_new_task_is_evaluated_and_benchmarked_without_editing_the_project(tmp
     )
     table = (tmp_path / "bench" / "benchmark.md").read_text()
     assert "## MinJerk/SlowReach-v0" in table and "| feedback |" in table
+
+
+TINY_PRESET = """
+default: &default
+  policy: MlpPolicy
+  n_envs: 2
+  n_steps: 64
+  batch_size: 64
+  n_epochs: 1
+  learning_rate: lin_1e-3
+  normalize: true
+  policy_kwargs: "dict(net_arch=[8], activation_fn=nn.Tanh)"
+MinJerk/SlowReach-v0:
+  <<: *default
+  n_timesteps: 256
+"""
+
+
+def test_a_new_task_trains_and_resumes_without_editing_the_project(tmp_path):
+    (tmp_path / "my_tasks.py").write_text(EXTENSION)
+    (tmp_path / "my_ppo.yml").write_text(TINY_PRESET)
+    env = {"PYTHONPATH": str(tmp_path)}
+    run = tmp_path / "run"
+    common = ["--no-progress", "--no-evaluate", "--eval-freq", "128", "--eval-episodes", "2"]
+    unknown = run_script("train.py", "--env", "MinJerk/SlowReach-v0", env=env)
+    assert unknown.returncode == 2 and "unknown env id" in unknown.stderr
+    run_script(
+        "train.py",
+        "--gym-packages",
+        "my_tasks",
+        "--env",
+        "MinJerk/SlowReach-v0",
+        "--hyperparams",
+        str(tmp_path / "my_ppo.yml"),
+        "--out",
+        str(run),
+        *common,
+        env=env,
+        check=True,
+    )
+    config = yaml.safe_load((run / "config.yml").read_text())
+    assert config["env_id"] == "MinJerk/SlowReach-v0"
+    assert config["run"]["gym_packages"] == ["my_tasks"]
+    # --resume imports the recorded package itself.
+    run_script("train.py", "--resume", str(run), "--timesteps", "512", *common, env=env, check=True)
+    assert json.loads((run / "training.json").read_text())["steps"] == 512
+    scored = tmp_path / "ppo.json"
+    run_script(
+        "evaluate.py",
+        *("--gym-packages", "my_tasks", "--env", "MinJerk/SlowReach-v0", "--agent", "ppo"),
+        *("--model", str(run), "--episodes", "2", "--seed", "0", "--out", str(scored)),
+        env=env,
+        check=True,
+    )
+    assert json.loads(scored.read_text())["summary"]["duration"]["mean"] == pytest.approx(1.0)
 
 
 def test_atomic_writes_get_the_usual_permissions(tmp_path):
