@@ -98,7 +98,9 @@ PointReach1D-v0-order4:
 # joint angles, activations and hand state, so observations are normalised too.
 MinJerk/ArmReach-v0: &arm
   <<: *default
-  n_timesteps: !!float 5.5e6
+  # 8M steps (18 min with two trainings at a time): seed 0 success 100%, jerk_ratio 2.48;
+  # seed 1 86%, 5.09 (100 held-out episodes). 5.5M steps: 71%, 2.30 and 71%, 7.61.
+  n_timesteps: !!float 8e6
   # Training-only reward weight (the task and its metrics stay the registered ones): the
   # registered 100 left the hand about 2 cm off after 1.6M steps; 1000 presses it to the 5 mm bar.
   train_env_kwargs:
@@ -113,7 +115,8 @@ MinJerk/ArmReach-v0: &arm
   # (20 fixed episodes), jerk_ratio 3.3, against 1.5 mm, 60%, 2.3.
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0)"
 
-# The variants get 5M steps: 5.5M took 20.9 min on the shared 2-core machine.
+# The variants get 5M steps: they are slower per step (5.5M took 20.9 min on the shared 2-core
+# machine), so 8M would not fit the 20-minute budget.
 MinJerk/ArmReach-TargetJump-v0:
   <<: *arm
   n_timesteps: !!float 5e6
