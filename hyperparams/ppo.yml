@@ -115,8 +115,8 @@ MinJerk/ArmReach-v0: &arm
   # (20 fixed episodes), jerk_ratio 3.3, against 1.5 mm, 60%, 2.3.
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0)"
 
-# The variants get 5M steps: they are slower per step (5.5M took 20.9 min on the shared 2-core
-# machine), so 8M would not fit the 20-minute budget.
+# The variants keep 5M steps: 950-1005 s on the first machine (two trainings at a time), where
+# 8M would take about 1550 s, over the 20-minute budget.
 MinJerk/ArmReach-TargetJump-v0:
   <<: *arm
   n_timesteps: !!float 5e6
