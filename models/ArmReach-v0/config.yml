@@ -1,11 +1,11 @@
 env_id: MinJerk/ArmReach-v0
 preset: MinJerk/ArmReach-v0
 seed: 0
-n_timesteps: 5500000
+n_timesteps: 8000000
 env_kwargs: {}
 hyperparams:
   policy: MlpPolicy
-  n_timesteps: 5500000.0
+  n_timesteps: 8000000.0
   n_envs: 16
   normalize: '{''norm_obs'': True, ''norm_reward'': True}'
   n_steps: 128
