@@ -68,13 +68,18 @@ MinJerk/PointReach2D-TargetJump-v0:
 # The perturbed task starts from the shipped 2-D policy too, its commands rescaled to the
 # larger action unit (action_scale 4 against 2: warm_start calls scale_actions). From scratch
 # (seed 0) it learned slowly (15% error after 4.75M steps, success 0); the rescaled 2-D policy
-# alone gets 0.94% error, success 52%; fine-tuned at lin_1e-4 it drifted to 2.1%, 9% (2.25M).
+# alone gets 0.94% error, success 52%; fine-tuned at lin_1e-4 it drifted to 2.1%, 9% (2.25M),
+# at lin_5e-5 with 64 copies (8000 steps per update) to 1.24%, 28% (6M, the first shipped
+# policy). With 256 copies and batch 8000 (32000 steps per update, 4x fewer, less noisy
+# updates) it keeps what it has: 0.94%, 53% (100 held-out episodes).
 MinJerk/PointReach2D-Perturbed-v0:
   <<: *axes
   init_from: models/PointReach2D-v0
   critic_warmup: !!float 1e6
   n_timesteps: !!float 6e6
   learning_rate: lin_5e-5
+  n_envs: 256
+  batch_size: 8000
 
 # The cost-order experiment ("why not minimum snap?"): the 1-D task with the action and the
 # scored cost moved to acceleration (n = 2) or snap (n = 4); same recipe as the jerk task.
