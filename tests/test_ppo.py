@@ -317,7 +317,7 @@ def test_every_task_has_a_shipped_reference_policy():
 #: episodes, see docs/training.md); strict, so a retrained policy that passes is noticed.
 SHORT_OF_THE_BAR = {
     "PointReach2D-TargetJump-v0": "median endpoint error 19% of A (2-D policy + 6M steps)",
-    "PointReach2D-Perturbed-v0": "median endpoint error 1.2% of A (2-D policy + 6M steps)",
+    "PointReach2D-Perturbed-v0": "median endpoint error 1.07% of A on these 20 (0.94% on 100)",
     "PointReach1D-v0-order4": "median endpoint error 72% of A after 12M steps",
     "ArmReach-TargetJump-v0": "median endpoint error 33 mm after 5M steps",
     "ArmReach-Perturbed-v0": "median endpoint error 9.1 mm after 5M steps",
