@@ -45,12 +45,16 @@ MinJerk/PointReach2D-v0: &axes
 # (20 min) stalled at 1.8% error, success 6%; the 2-D policy alone gets 0.38%, 88%; fine-tuning
 # at lin_3e-4 undid it within 250k steps (2.2% error; 10% without the critic warm-up): PPO's
 # precision comes from the end of its learning-rate decay.
+# With 256 copies and batch 8000 (as the perturbed task): 0.37% error, success 88%, 213 s;
+# with 64 copies: 0.43%, 85%, 434 s (100 held-out episodes).
 MinJerk/PointReach3D-v0:
   <<: *axes
   init_from: models/PointReach2D-v0
   critic_warmup: !!float 1e6
   n_timesteps: !!float 4e6
   learning_rate: lin_5e-5
+  n_envs: 256
+  batch_size: 8000
 
 # The target-jump task starts from the shipped 2-D policy as well (commands rescaled from
 # action_scale 2 to 8); the fine-tune barely moves it (fixed episodes: 17.8% error of A before,
