@@ -6,10 +6,10 @@ env_kwargs: {}
 hyperparams:
   policy: agents.policies.AxisSharedPolicy
   n_timesteps: 4000000.0
-  n_envs: 64
+  n_envs: 256
   normalize: '{''norm_obs'': False, ''norm_reward'': True}'
   n_steps: 125
-  batch_size: 2000
+  batch_size: 8000
   n_epochs: 10
   gamma: 1.0
   gae_lambda: 0.98
