@@ -971,8 +971,6 @@ def train(
         config = yaml.safe_load(config_path.read_text())
         saved_packages = config.get("run", {}).get("gym_packages", [])
         gym_packages = list(dict.fromkeys([*saved_packages, *gym_packages]))
-    import_packages(gym_packages)
-    if resume is not None:
         env_id, preset, seed = config["env_id"], config["preset"], int(config["seed"])
         hyperparams = config["hyperparams"]
         total = int(timesteps if timesteps is not None else config["n_timesteps"])
@@ -996,6 +994,7 @@ def train(
         hyperparams.update(overrides or {})
         total = int(float(timesteps if timesteps is not None else hyperparams["n_timesteps"]))
         out_dir = Path(out) if out is not None else RUNS_DIR / f"{env_name(preset)}__seed{seed}"
+    import_packages(gym_packages)
     run = TrainingRun(out_dir, env_id, preset, seed, hyperparams, total)
     native = has_native_vector_env(env_id)
     saved = config.get("run", {}) if resume is not None else {}

@@ -4,7 +4,7 @@
     python scripts/train.py --env MinJerk/PointReach1D-v0 --seed 1 --out runs/p1d_s1
     python scripts/train.py --resume runs/p1d_s1                      # continue a stopped run
     python scripts/train.py --env MinJerk/PointReach1D-v0 --preset PointReach1D-v0-order4
-    python scripts/train.py --gym-packages my_tasks --env MinJerk/SlowReach-v0 --preset P \
+    python scripts/train.py --gym-packages my_tasks --env MinJerk/SlowReach-v0 \
         --hyperparams my_ppo.yml                                        # a task of your own
 
 The run folder gets the model, its VecNormalize statistics, config.yml, the command line,

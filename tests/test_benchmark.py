@@ -300,6 +300,8 @@ def test_a_new_task_trains_and_resumes_without_editing_the_project(tmp_path):
     common = ["--no-progress", "--no-evaluate", "--eval-freq", "128", "--eval-episodes", "2"]
     unknown = run_script("train.py", "--env", "MinJerk/SlowReach-v0", env=env)
     assert unknown.returncode == 2 and "unknown env id" in unknown.stderr
+    missing = run_script("train.py", "--gym-packages", "no_such_tasks", "--env", "x", env=env)
+    assert missing.returncode == 2 and "--gym-packages" in missing.stderr
     run_script(
         "train.py",
         "--gym-packages",

@@ -38,11 +38,18 @@ POINT_RELATIVE_ERROR_BAR = 0.01
 ARM_ERROR_BAR_M = 0.005
 
 
-def tiny_run(tmp_path: Path, name: str = "run", timesteps: int = 512, **overrides) -> Path:
+def tiny_run(
+    tmp_path: Path,
+    name: str = "run",
+    timesteps: int = 512,
+    env_id: str = "MinJerk/PointReach1D-v0",
+    seed: int = 0,
+    **overrides,
+) -> Path:
     return training.train(
-        "MinJerk/PointReach1D-v0",
+        env_id,
         timesteps=timesteps,
-        seed=0,
+        seed=seed,
         out=tmp_path / name,
         overrides={**TINY, **overrides},
         eval_freq=256,
@@ -166,19 +173,7 @@ def test_same_seed_trains_the_same_policy(tmp_path, env_id, overrides):
     """Same seed, same result: two runs of one recipe end with identical parameters."""
 
     def run(name: str, seed: int) -> dict:
-        folder = training.train(
-            env_id,
-            timesteps=512,
-            seed=seed,
-            out=tmp_path / name,
-            overrides={**TINY, **overrides},
-            eval_freq=10**9,
-            eval_episodes=1,
-            checkpoint_freq=10**9,
-            progress_bar=False,
-            evaluate=False,
-            argv=["test"],
-        )
+        folder = tiny_run(tmp_path, name, env_id=env_id, seed=seed, **overrides)
         return PPOAgent.load(folder).model.policy.state_dict()
 
     first, again, other = run("a", 0), run("b", 0), run("c", 1)
