@@ -8,6 +8,13 @@ relative to the current target), so the optimal controller is one scalar law app
 axis; weight sharing is the structural prior that states this symmetry (as a convolution
 states translation symmetry), not a change of the task. In 1-D it is a plain MLP.
 
+With ``actor="gain"`` the actor is linear in the state with time-varying gains: the mean action on
+axis i is ``sum_k g_k(tau, h) e_i^(k)``, the gains ``g`` an MLP of the time features alone. The
+point mass is linear and its reward quadratic, so the optimal law is of this form (finite-horizon
+LQ: ``agents.point_baselines.lq_solution``); this is the time-varying analogue of the linear
+policies of Mania et al. (2018). It is a stronger prior than the axis sharing: the policy can
+only ever be a linear feedback law, so it says nothing about how a generic network moves.
+
 With ``state_dependent_std=True`` the actor also outputs, per axis, an offset to SB3's
 log standard deviation (``log_std + f_std(axis i)``), so the exploration noise may differ along
 the movement: small at the end, where noise in the last commands costs most in the terminal
@@ -49,6 +56,9 @@ def _check_log_std_min(value: float) -> float:
     return value
 
 
+ACTORS = ("mlp", "gain")
+
+
 def axis_layout(obs_size: int, dim: int) -> int:
     """The number of derivative blocks ``order`` of a point-mass observation; ValueError if none."""
     if dim < 1 or (obs_size - 2) % dim or (obs_size - 2) // dim < 1:
@@ -69,13 +79,20 @@ class AxisSharedExtractor(nn.Module):
         net_arch: list[int],
         activation: type[nn.Module],
         state_dependent_std: bool = False,
+        actor: str = "mlp",
     ):
         super().__init__()
+        if actor not in ACTORS:
+            raise ValueError(f"actor must be one of {ACTORS}, got {actor!r}")
         self.dim = dim
         self.order = axis_layout(obs_size, dim)
         self.outputs = 2 if state_dependent_std else 1
+        self.actor_kind = actor
         axis_size = self.order + 2
-        self.actor = _mlp([axis_size, *net_arch, self.outputs], activation)
+        if actor == "gain":  # gains g_0..g_{n-1} (then the log std offset) from (tau, h)
+            self.actor = _mlp([2, *net_arch, self.order + self.outputs - 1], activation)
+        else:
+            self.actor = _mlp([axis_size, *net_arch, self.outputs], activation)
         self.critic_axis = _mlp([axis_size, *net_arch, 1], activation)
         self.critic_full = _mlp([obs_size, *net_arch, 1], activation)
         self.latent_dim_pi = dim * self.outputs
@@ -90,6 +107,14 @@ class AxisSharedExtractor(nn.Module):
 
     def forward_actor(self, obs: th.Tensor) -> th.Tensor:
         """The mean action (batch, dim), then (state_dependent_std) the log std offsets."""
+        if self.actor_kind == "gain":
+            batch = obs.shape[0]
+            out = self.actor(obs[:, -2:])  # (batch, order [+ 1])
+            blocks = obs[:, : self.order * self.dim].reshape(batch, self.order, self.dim)
+            mean = (out[:, : self.order, None] * blocks).sum(dim=1)  # (batch, dim)
+            if self.outputs == 1:
+                return mean
+            return th.cat([mean, out[:, self.order :].expand(batch, self.dim)], dim=1)
         out = self.actor(self.axes(obs))  # (batch, dim, outputs)
         return out.transpose(1, 2).reshape(obs.shape[0], self.dim * self.outputs)
 
@@ -107,7 +132,8 @@ class AxisSharedPolicy(ActorCriticPolicy):
     ``net_arch`` is a list of hidden sizes (default [64, 64]) used by the actor and both
     critic parts; ``activation_fn`` defaults to tanh. Everything else is SB3's
     ``ActorCriticPolicy`` (orthogonal initialisation, ``log_std_init``); with
-    ``state_dependent_std=True`` the log std gets a learned per-axis offset. The log std is
+    ``state_dependent_std=True`` the log std gets a learned per-axis offset; ``actor="gain"``
+    makes the actor a time-varying linear feedback law (see the module docstring). The log std is
     clamped to [``log_std_min``, 2] (default -20: no floor); a floor keeps PPO exploring.
     """
 
@@ -116,16 +142,24 @@ class AxisSharedPolicy(ActorCriticPolicy):
         *args: Any,
         state_dependent_std: bool = False,
         log_std_min: float = -20.0,
+        actor: str = "mlp",
         **kwargs: Any,
     ):
         kwargs.setdefault("activation_fn", nn.Tanh)
+        if actor not in ACTORS:
+            raise ValueError(f"actor must be one of {ACTORS}, got {actor!r}")
+        self.actor_kind = actor
         self.state_dependent_std = bool(state_dependent_std)
         self.log_std_min = _check_log_std_min(log_std_min)
         super().__init__(*args, **kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(state_dependent_std=self.state_dependent_std, log_std_min=self.log_std_min)
+        data.update(
+            state_dependent_std=self.state_dependent_std,
+            log_std_min=self.log_std_min,
+            actor=self.actor_kind,
+        )
         return data
 
     def _get_action_dist_from_latent(self, latent_pi: th.Tensor):
@@ -141,11 +175,17 @@ class AxisSharedPolicy(ActorCriticPolicy):
         action unit is ``factor`` times this one's: the same physical commands)."""
         if not factor > 0:
             raise ValueError(f"factor must be > 0, got {factor}")
-        last = self.mlp_extractor.actor[-1]
-        outputs = self.mlp_extractor.outputs
+        extractor = self.mlp_extractor
+        last = extractor.actor[-1]
+        # the rows of the last layer that make the mean (the gains, for the gain actor)
+        rows = (
+            slice(0, extractor.order)
+            if extractor.actor_kind == "gain"
+            else slice(0, None, extractor.outputs)
+        )
         with th.no_grad():
-            last.weight[0::outputs] *= factor
-            last.bias[0::outputs] *= factor
+            last.weight[rows] *= factor
+            last.bias[rows] *= factor
             self.log_std += float(np.log(factor))
 
     def _build_mlp_extractor(self) -> None:
@@ -159,6 +199,7 @@ class AxisSharedPolicy(ActorCriticPolicy):
             hidden,
             self.activation_fn,
             self.state_dependent_std,
+            self.actor_kind,
         )
 
     def _build(self, lr_schedule) -> None:

@@ -31,11 +31,14 @@ def permute_axes(obs: np.ndarray, dim: int, order: int, perm: list[int]) -> np.n
     return np.concatenate([blocks.reshape(*obs.shape[:-1], order * dim), obs[..., -2:]], -1)
 
 
+@pytest.mark.parametrize("actor", ["mlp", "gain"])
 @pytest.mark.parametrize(
     "env_id, dim", [("MinJerk/PointReach2D-v0", 2), ("MinJerk/PointReach3D-v0", 3)]
 )
-def test_permuting_the_axes_permutes_the_action(env_id, dim):
-    model = make_model(env_id)
+def test_permuting_the_axes_permutes_the_action(env_id, dim, actor):
+    model = make_model(env_id, actor=actor)
+    with th.no_grad():  # away from the near-zero initial output
+        model.policy.mlp_extractor.actor[-1].weight.normal_(0.0, 0.5)
     space = model.observation_space
     rng = np.random.default_rng(0)
     obs = rng.uniform(-1, 1, size=(16, space.shape[0])).astype(np.float32)
@@ -153,8 +156,11 @@ def test_log_std_floor_holds_and_bad_floor_is_refused():
         make_model("MinJerk/PointReach2D-v0", log_std_min=3.0)
 
 
-def test_scale_actions_scales_the_mean_and_the_noise():
-    model = make_model("MinJerk/PointReach2D-v0", state_dependent_std=True, log_std_init=-2.0)
+@pytest.mark.parametrize("actor", ["mlp", "gain"])
+def test_scale_actions_scales_the_mean_and_the_noise(actor):
+    model = make_model(
+        "MinJerk/PointReach2D-v0", state_dependent_std=True, log_std_init=-2.0, actor=actor
+    )
     with th.no_grad():
         model.policy.mlp_extractor.actor[-1].weight.normal_(0.0, 0.5)
     obs = th.as_tensor(np.random.default_rng(3).uniform(-1, 1, (4, 8)).astype(np.float32))
@@ -166,3 +172,69 @@ def test_scale_actions_scales_the_mean_and_the_noise():
     np.testing.assert_allclose(after.stddev.detach().numpy(), 0.25 * std, rtol=1e-5)
     with pytest.raises(ValueError, match="factor must be > 0"):
         model.policy.scale_actions(0.0)
+
+
+@pytest.mark.parametrize("state_dependent_std", [False, True])
+def test_gain_actor_is_a_linear_feedback_law_with_time_varying_gains(state_dependent_std):
+    model = make_model(
+        "MinJerk/PointReach2D-v0", actor="gain", state_dependent_std=state_dependent_std
+    )
+    with th.no_grad():
+        model.policy.mlp_extractor.actor[-1].weight.normal_(0.0, 0.5)
+        model.policy.mlp_extractor.actor[-1].bias.normal_(0.0, 0.5)
+    rng = np.random.default_rng(4)
+    obs = rng.uniform(-1, 1, (6, 8)).astype(np.float32)
+    obs[:, -2], obs[:, -1] = rng.uniform(0.02, 1, 6), 0.02
+
+    def mean(o):
+        return model.policy.get_distribution(th.as_tensor(o)).distribution.mean.detach().numpy()
+
+    scaled, flipped, still = obs.copy(), obs.copy(), obs.copy()
+    scaled[:, :-2] *= 3.0
+    flipped[:, :-2] *= -1.0
+    still[:, :-2] = 0.0
+    np.testing.assert_allclose(mean(scaled), 3.0 * mean(obs), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(mean(flipped), -mean(obs), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(mean(still), 0.0, atol=1e-7)  # no error, no command
+    later = obs.copy()
+    later[:, -2] *= 0.5  # same state, other time to go: other gains
+    assert not np.allclose(mean(later), mean(obs), rtol=1e-3)
+
+
+def test_gain_actor_can_represent_the_optimal_law():
+    """Regressing the gain MLP on the LQ gains gives the ``optimal`` agent's movement."""
+    from agents import make
+    from agents.point_baselines import lq_solution
+
+    model = make_model("MinJerk/PointReach1D-v0", actor="gain")
+    steps = 50
+    gains, _ = lq_solution(3, steps, 1.0, 1000.0)
+    target = th.as_tensor(-gains / 120.0, dtype=th.float32)  # action unit 2 * 60 A / D^3
+    k = np.arange(steps)
+    clock = np.stack([1.0 - k / steps, np.full(steps, 1.0 / steps)], 1)
+    clock = th.as_tensor(clock, dtype=th.float32)
+    actor = model.policy.mlp_extractor.actor
+    optimizer = th.optim.Adam(actor.parameters(), lr=3e-3)
+    th.manual_seed(0)
+    for _ in range(4000):
+        optimizer.zero_grad()
+        loss = ((actor(clock) - target) ** 2).mean()
+        loss.backward()
+        optimizer.step()
+
+    def movement(agent):
+        env = gym.make("MinJerk/PointReach1D-v0")
+        obs, _ = env.reset(seed=5)
+        done = False
+        while not done:
+            obs, _, done, _, info = env.step(agent.predict(obs, deterministic=True)[0])
+        return info["metrics"]
+
+    ours, theirs = movement(model), movement(make("optimal", gym.make("MinJerk/PointReach1D-v0")))
+    assert ours["jerk_ratio"] == pytest.approx(theirs["jerk_ratio"], rel=0.01)
+    assert ours["endpoint_error"] < 0.01 * ours["amplitude"]
+
+
+def test_unknown_actor_is_refused():
+    with pytest.raises(ValueError, match="actor must be one of"):
+        make_model("MinJerk/PointReach2D-v0", actor="lstm")
