@@ -15,6 +15,10 @@ LQ: ``agents.point_baselines.lq_solution``); this is the time-varying analogue o
 policies of Mania et al. (2018). It is a stronger prior than the axis sharing: the policy can
 only ever be a linear feedback law, so it says nothing about how a generic network moves.
 
+With ``time_features=F`` every network also sees ``sin(pi f tau)`` and ``cos(pi f tau)`` for
+f = 1..F (a Fourier encoding of the clock, as the positional encodings of sequence models):
+without it a tanh MLP of tau is nearly constant in tau, and the optimal gains are not.
+
 With ``state_dependent_std=True`` the actor also outputs, per axis, an offset to SB3's
 log standard deviation (``log_std + f_std(axis i)``), so the exploration noise may differ along
 the movement: small at the end, where noise in the last commands costs most in the terminal
@@ -59,6 +63,12 @@ def _check_log_std_min(value: float) -> float:
 ACTORS = ("mlp", "gain")
 
 
+def _check_time_features(value: int) -> int:
+    if isinstance(value, bool) or int(value) != value or not 0 <= int(value) <= 64:
+        raise ValueError(f"time_features must be an integer in [0, 64], got {value!r}")
+    return int(value)
+
+
 def axis_layout(obs_size: int, dim: int) -> int:
     """The number of derivative blocks ``order`` of a point-mass observation; ValueError if none."""
     if dim < 1 or (obs_size - 2) % dim or (obs_size - 2) // dim < 1:
@@ -80,6 +90,7 @@ class AxisSharedExtractor(nn.Module):
         activation: type[nn.Module],
         state_dependent_std: bool = False,
         actor: str = "mlp",
+        time_features: int = 0,
     ):
         super().__init__()
         if actor not in ACTORS:
@@ -88,28 +99,41 @@ class AxisSharedExtractor(nn.Module):
         self.order = axis_layout(obs_size, dim)
         self.outputs = 2 if state_dependent_std else 1
         self.actor_kind = actor
-        axis_size = self.order + 2
-        if actor == "gain":  # gains g_0..g_{n-1} (then the log std offset) from (tau, h)
-            self.actor = _mlp([2, *net_arch, self.order + self.outputs - 1], activation)
+        self.time_features = _check_time_features(time_features)
+        clock_size = 2 + 2 * self.time_features
+        self.register_buffer(
+            "frequencies", np.pi * th.arange(1, self.time_features + 1, dtype=th.float32)
+        )
+        axis_size = self.order + clock_size
+        if actor == "gain":  # gains g_0..g_{n-1} (then the log std offset) from the clock
+            self.actor = _mlp([clock_size, *net_arch, self.order + self.outputs - 1], activation)
         else:
             self.actor = _mlp([axis_size, *net_arch, self.outputs], activation)
         self.critic_axis = _mlp([axis_size, *net_arch, 1], activation)
-        self.critic_full = _mlp([obs_size, *net_arch, 1], activation)
+        self.critic_full = _mlp([obs_size + clock_size - 2, *net_arch, 1], activation)
         self.latent_dim_pi = dim * self.outputs
         self.latent_dim_vf = 1
 
+    def clock(self, obs: th.Tensor) -> th.Tensor:
+        """(batch, obs) -> (batch, 2 + 2F): tau and h, then sin and cos of pi f tau, f = 1..F."""
+        if not self.time_features:
+            return obs[:, -2:]
+        phase = obs[:, -2:-1] * self.frequencies
+        return th.cat([obs[:, -2:], th.sin(phase), th.cos(phase)], dim=1)
+
     def axes(self, obs: th.Tensor) -> th.Tensor:
-        """(batch, obs) -> (batch, dim, order + 2): each axis's derivatives, then tau and h."""
+        """(batch, obs) -> (batch, dim, order + clock): each axis's derivatives, then the clock."""
         batch = obs.shape[0]
         blocks = obs[:, : self.order * self.dim].reshape(batch, self.order, self.dim)
-        shared = obs[:, None, -2:].expand(batch, self.dim, 2)
+        clock = self.clock(obs)
+        shared = clock[:, None, :].expand(batch, self.dim, clock.shape[1])
         return th.cat([blocks.transpose(1, 2), shared], dim=2)
 
     def forward_actor(self, obs: th.Tensor) -> th.Tensor:
         """The mean action (batch, dim), then (state_dependent_std) the log std offsets."""
         if self.actor_kind == "gain":
             batch = obs.shape[0]
-            out = self.actor(obs[:, -2:])  # (batch, order [+ 1])
+            out = self.actor(self.clock(obs))  # (batch, order [+ 1])
             blocks = obs[:, : self.order * self.dim].reshape(batch, self.order, self.dim)
             mean = (out[:, : self.order, None] * blocks).sum(dim=1)  # (batch, dim)
             if self.outputs == 1:
@@ -120,7 +144,8 @@ class AxisSharedExtractor(nn.Module):
 
     def forward_critic(self, obs: th.Tensor) -> th.Tensor:
         per_axis = self.critic_axis(self.axes(obs)).sum(dim=1)
-        return per_axis + self.critic_full(obs)
+        full = obs if not self.time_features else th.cat([obs, self.clock(obs)[:, 2:]], dim=1)
+        return per_axis + self.critic_full(full)
 
     def forward(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         return self.forward_actor(obs), self.forward_critic(obs)
@@ -143,12 +168,14 @@ class AxisSharedPolicy(ActorCriticPolicy):
         state_dependent_std: bool = False,
         log_std_min: float = -20.0,
         actor: str = "mlp",
+        time_features: int = 0,
         **kwargs: Any,
     ):
         kwargs.setdefault("activation_fn", nn.Tanh)
         if actor not in ACTORS:
             raise ValueError(f"actor must be one of {ACTORS}, got {actor!r}")
         self.actor_kind = actor
+        self.time_features = _check_time_features(time_features)
         self.state_dependent_std = bool(state_dependent_std)
         self.log_std_min = _check_log_std_min(log_std_min)
         super().__init__(*args, **kwargs)
@@ -159,6 +186,7 @@ class AxisSharedPolicy(ActorCriticPolicy):
             state_dependent_std=self.state_dependent_std,
             log_std_min=self.log_std_min,
             actor=self.actor_kind,
+            time_features=self.time_features,
         )
         return data
 
@@ -200,6 +228,7 @@ class AxisSharedPolicy(ActorCriticPolicy):
             self.activation_fn,
             self.state_dependent_std,
             self.actor_kind,
+            self.time_features,
         )
 
     def _build(self, lr_schedule) -> None:

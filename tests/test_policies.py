@@ -238,3 +238,30 @@ def test_gain_actor_can_represent_the_optimal_law():
 def test_unknown_actor_is_refused():
     with pytest.raises(ValueError, match="actor must be one of"):
         make_model("MinJerk/PointReach2D-v0", actor="lstm")
+
+
+def test_time_features_encode_the_clock_and_survive_save(tmp_path):
+    model = make_model("MinJerk/PointReach2D-v0", actor="gain", time_features=3)
+    extractor = model.policy.mlp_extractor
+    obs = th.zeros(2, 8)
+    obs[:, -2] = th.tensor([1.0, 0.25])
+    obs[:, -1] = 0.02
+    clock = extractor.clock(obs).numpy()
+    tau = np.array([[1.0], [0.25]])
+    f = np.arange(1, 4)
+    expected = np.hstack(
+        [tau, np.full((2, 1), 0.02), np.sin(np.pi * f * tau), np.cos(np.pi * f * tau)]
+    )
+    np.testing.assert_allclose(clock, expected, atol=1e-6)
+    assert extractor.actor[0].in_features == 8 and extractor.critic_full[0].in_features == 14
+    model.save(tmp_path / "m.zip")
+    loaded = PPO.load(tmp_path / "m.zip", device="cpu")
+    assert loaded.policy.time_features == 3
+    x = th.as_tensor(np.random.default_rng(6).uniform(-1, 1, (3, 8)).astype(np.float32))
+    np.testing.assert_allclose(
+        loaded.policy.predict_values(x).detach().numpy(),
+        model.policy.predict_values(x).detach().numpy(),
+        rtol=1e-6,
+    )
+    with pytest.raises(ValueError, match="time_features must be an integer in \\[0, 64\\]"):
+        make_model("MinJerk/PointReach2D-v0", time_features=-1)
