@@ -101,9 +101,9 @@ class AxisSharedExtractor(nn.Module):
         self.actor_kind = actor
         self.time_features = _check_time_features(time_features)
         clock_size = 2 + 2 * self.time_features
-        self.register_buffer(
-            "frequencies", np.pi * th.arange(1, self.time_features + 1, dtype=th.float32)
-        )
+        frequencies = np.pi * th.arange(1, self.time_features + 1, dtype=th.float32)
+        # not persistent: derived from time_features, and saved policies stay loadable
+        self.register_buffer("frequencies", frequencies, persistent=False)
         axis_size = self.order + clock_size
         if actor == "gain":  # gains g_0..g_{n-1} (then the log std offset) from the clock
             self.actor = _mlp([clock_size, *net_arch, self.order + self.outputs - 1], activation)
@@ -113,6 +113,11 @@ class AxisSharedExtractor(nn.Module):
         self.critic_full = _mlp([obs_size + clock_size - 2, *net_arch, 1], activation)
         self.latent_dim_pi = dim * self.outputs
         self.latent_dim_vf = 1
+
+    def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
+        # policies saved while the buffer was persistent carry it: it is derived, drop it
+        state_dict.pop(prefix + "frequencies", None)
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     def clock(self, obs: th.Tensor) -> th.Tensor:
         """(batch, obs) -> (batch, 2 + 2F): tau and h, then sin and cos of pi f tau, f = 1..F."""
