@@ -22,31 +22,75 @@ default: &default
   # (train_env_kwargs) were tried on the 1-D task, 12M steps, seed 0: terminal_weight 1000
   # (registered): endpoint error 0.02% of A, jerk_ratio 1.21; 300: 0.03%, 1.38; 100: 2%, 1.01.
 
+# The point-mass recipe has two stages. With the registered terminal weight 1000 the objective
+# is ill-conditioned: every episode starts at rest at the same normalised error, so a policy is
+# in effect one command sequence, and the terminal term's curvature is ~1000x that of the jerk
+# cost along the commands that leave the end state alone; PPO's noisy gradients then shape
+# the movement only slowly (12M steps of the default: jerk_ratio 1.21). Stage 1 trains with a
+# training-only terminal weight 100, whose optimum is nearly the same movement stopping about
+# 1% short (1/(1 + 100) of A); stage 2 starts from it on the registered reward at a small learning
+# rate, which closes the endpoint error in the stiff directions without reshaping the movement.
+# 1-D, seed 0, 100 held-out episodes: stage 1 (12M steps): jerk_ratio 1.02, error 1.3% of A;
+# stage 2 (3M): 1.05, 0.09%, success 100%. With an 8M-step stage 1 (1.12, 1.7%): 1.16, 0.26%;
+# its stage 2 with 256 copies, batch 8000, lin_5e-5, 4M: 1.16, 0.25% (not better).
+PointReach1D-v0-stage1:
+  <<: *default
+  env_id: MinJerk/PointReach1D-v0
+  train_env_kwargs:
+    terminal_weight: 100.0
+
 MinJerk/PointReach1D-v0:
   <<: *default
+  init_from: models/PointReach1D-v0-stage1
+  critic_warmup: !!float 5e5
+  n_timesteps: !!float 3e6
+  learning_rate: lin_1e-4
 
-# 2-D and 3-D: one MLP shared by the coordinate axes (agents/policies.py). The dynamics and the
-# reward are the same on every axis, so the optimal law is one scalar law per axis; a plain
+# 2-D and 3-D: one policy shared by the coordinate axes (agents/policies.py). The dynamics and
+# the reward are the same on every axis, so the optimal law is one scalar law per axis; a plain
 # MlpPolicy learned about three times slower than in 1-D (18M steps left 2-D at 6% error and
 # 3-D at 27%, seed 0).
 # The exploration noise is state-dependent (a learned per-axis offset to log_std): with
 # SB3's state-independent noise, PPO shrinks the noise everywhere to protect the terminal term
 # (sigma ~ 0.003) and then learns slowly; 2-D, seed 0: 21% error after 3M steps with it, 1.4%
 # with the state-dependent noise.
+# The actor is a time-varying linear feedback law (actor='gain': command = sum_k g_k(clock)
+# e^(k) per axis, the gains an MLP of the clock with 16 Fourier features), the form of the LQ
+# optimum. In 2-D every axis starts at its own fraction of the amplitude, so the law must hold
+# over a range of states, and linearity gives that for free. Trained in the two stages of 1-D.
+# Seed 0, 100 held-out episodes: stage 1 (12M steps): jerk_ratio 1.053, error 1.6% of A;
+# stage 2 (3M): 1.0998, 0.018%, success 100%. Tried: the MLP actor (12M steps, one stage, the first shipped
+# policy): 1.74, 0.26%, success 95%; the MLP actor in two stages (8M + 3M): 1.14, 1.9%,
+# success 29% (stage 2 does not close the error; at lin_3e-4 it grew to 2.8%); the gain actor
+# with an 8M-step stage 1: 1.18, 0.12%, success 100%; the gain actor without the Fourier
+# features, one stage, 12M: 2.95 (the learned gains are nearly constant in time).
 MinJerk/PointReach2D-v0: &axes
   <<: *default
   policy: agents.policies.AxisSharedPolicy
-  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True)"
+  policy_kwargs: &axes_policy "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16)"
+  init_from: models/PointReach2D-v0-stage1
+  critic_warmup: !!float 5e5
+  n_timesteps: !!float 3e6
+  learning_rate: lin_1e-4
+
+PointReach2D-v0-stage1:
+  <<: *default
+  env_id: MinJerk/PointReach2D-v0
+  policy: agents.policies.AxisSharedPolicy
+  policy_kwargs: *axes_policy
+  train_env_kwargs:
+    terminal_weight: 100.0
 
 # 3-D: the axis-shared policy does not depend on the number of axes, so 3-D starts from the
 # shipped 2-D policy (init_from: actor, per-axis critic, log std and reward scale; the
 # whole-observation critic starts fresh), lets only the critic learn for 1M steps
-# (critic_warmup), then fine-tunes with a small learning rate. Seed 0: from scratch, 10M steps
-# (20 min) stalled at 1.8% error, success 6%; the 2-D policy alone gets 0.38%, 88%; fine-tuning
-# at lin_3e-4 undid it within 250k steps (2.2% error; 10% without the critic warm-up): PPO's
-# precision comes from the end of its learning-rate decay.
-# With 256 copies and batch 8000 (as the perturbed task): 0.37% error, success 88%, 213 s;
-# with 64 copies: 0.43%, 85%, 434 s (100 held-out episodes).
+# (critic_warmup), then fine-tunes with a small learning rate, 256 copies and batch 8000.
+# Seed 0 (100 held-out episodes): jerk_ratio 1.097, error 0.064% of A, success 100%, 484 s
+# (the gain 2-D policy alone moves the same: 1.0998 at the start of the fine-tune).
+# With the first (MLP-actor) 2-D policy: from scratch, 10M steps (20 min) stalled at 1.8%
+# error, success 6%; the 2-D policy alone got 0.38%, 88%; fine-tuning at lin_3e-4 undid it
+# within 250k steps (2.2% error; 10% without the critic warm-up); 256 copies and batch 8000:
+# 0.37%, 88%, 1.99 J* (213 s); 64 copies: 0.43%, 85%, 434 s.
 MinJerk/PointReach3D-v0:
   <<: *axes
   init_from: models/PointReach2D-v0
@@ -56,26 +100,40 @@ MinJerk/PointReach3D-v0:
   n_envs: 256
   batch_size: 8000
 
-# The target-jump task starts from the shipped 2-D policy as well (commands rescaled from
-# action_scale 2 to 8); the fine-tune barely moves it (fixed episodes: 17.8% error of A before,
-# 17.2% after 6M steps). Seed 0, tried: the plain recipe (MlpPolicy, 12M steps): 58% error
-# (held out); the 2-D recipe from scratch: 49% after 6.75M steps; warm-started at lin_5e-4:
-# 130% within 2.75M steps; at lin_2e-4 (8M steps): the return rose (-11400 -> -7500) while
-# the error grew to 26%. No variant stops on the jumped target (success 0).
+# The target-jump task trains in the two stages of 2-D, from scratch (stage 1: 8M steps).
+# A warm start from the 2-D policy does not re-plan: the 2-D training meets only scaled copies
+# of one reach, so the gain policy's response to the state after a jump is not pinned down
+# (the rescaled gain 2-D policy alone: 40% error of A); training on the jumps meets them.
+# Seed 0 (100 held-out episodes): [FILL]. Tried with the first (MLP-actor) 2-D policy: the
+# rescaled policy fine-tuned at lin_5e-5 (6M steps): 19% error, success 0 (the shipped policy
+# before this one); the plain recipe (MlpPolicy, 12M steps): 58%; the MLP axis recipe from
+# scratch: 49% after 6.75M steps; warm-started at lin_5e-4: 130% within 2.75M steps; at
+# lin_2e-4 (8M steps): the return rose (-11400 -> -7500) while the error grew to 26%.
 MinJerk/PointReach2D-TargetJump-v0:
   <<: *axes
-  init_from: models/PointReach2D-v0
-  critic_warmup: !!float 1e6
-  n_timesteps: !!float 6e6
-  learning_rate: lin_5e-5
+  init_from: models/PointReach2D-TargetJump-v0-stage1
+  critic_warmup: !!float 5e5
+  n_timesteps: !!float 3e6
+  learning_rate: lin_1e-4
+
+PointReach2D-TargetJump-v0-stage1:
+  <<: *default
+  env_id: MinJerk/PointReach2D-TargetJump-v0
+  policy: agents.policies.AxisSharedPolicy
+  policy_kwargs: *axes_policy
+  n_timesteps: !!float 8e6
+  train_env_kwargs:
+    terminal_weight: 100.0
 
 # The perturbed task starts from the shipped 2-D policy too, its commands rescaled to the
-# larger action unit (action_scale 4 against 2: warm_start calls scale_actions). From scratch
-# (seed 0) it learned slowly (15% error after 4.75M steps, success 0); the rescaled 2-D policy
-# alone gets 0.94% error, success 52%; fine-tuned at lin_1e-4 it drifted to 2.1%, 9% (2.25M),
-# at lin_5e-5 with 64 copies (8000 steps per update) to 1.24%, 28% (6M, the first shipped
-# policy). With 256 copies and batch 8000 (32000 steps per update, 4x fewer, less noisy
-# updates) it keeps what it has: 0.94%, 53% (100 held-out episodes).
+# larger action unit (action_scale 4 against 2: warm_start calls scale_actions), and
+# fine-tunes as 3-D. Seed 0 (100 held-out episodes): error 0.53% of A, success 80%, 577 s
+# (the rescaled gain 2-D policy alone: 0.58%, 83%).
+# With the first (MLP-actor) 2-D policy: from scratch (seed 0) it learned slowly (15% error
+# after 4.75M steps, success 0); the rescaled 2-D policy alone got 0.94% error, success 52%;
+# fine-tuned at lin_1e-4 it drifted to 2.1%, 9% (2.25M), at lin_5e-5 with 64 copies (8000
+# steps per update) to 1.24%, 28% (6M); with 256 copies and batch 8000 (32000 steps per
+# update, 4x fewer, less noisy updates) it kept 0.94%, 53%.
 MinJerk/PointReach2D-Perturbed-v0:
   <<: *axes
   init_from: models/PointReach2D-v0

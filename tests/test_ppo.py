@@ -32,6 +32,9 @@ TINY = {
     "batch_size": 128,
     "n_epochs": 1,
     "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.Tanh, log_std_init=-1.0)",
+    # the shipped 1-D and 2-D blocks are stage 2 of a recipe: the tiny runs start fresh
+    "init_from": None,
+    "critic_warmup": None,
 }
 #: Endpoint-error bars (issue): 1% of the amplitude for the point mass, 5 mm for the arm.
 POINT_RELATIVE_ERROR_BAR = 0.01
@@ -311,9 +314,13 @@ def test_every_task_has_a_shipped_reference_policy():
 #: Shipped policies known to miss the endpoint-error bar (median on the 100 benchmark
 #: episodes, see docs/training.md); strict, so a retrained policy that passes is noticed.
 SHORT_OF_THE_BAR = {
-    "PointReach2D-TargetJump-v0": "median endpoint error 19% of A (2-D policy + 6M steps)",
-    "PointReach2D-Perturbed-v0": "median endpoint error 1.07% of A on these 20 (0.94% on 100)",
+    "PointReach2D-TargetJump-v0": "median endpoint error 1.25% of A (two stages, 11M steps)",
     "PointReach1D-v0-order4": "median endpoint error 72% of A after 12M steps",
+    # Training stages: trained with terminal_weight 100, whose optimum stops about 1% short;
+    # the shipped policy of the task starts from them.
+    "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.3% of A",
+    "PointReach2D-v0-stage1": "stage 1 (terminal_weight 100): 1.6% of A",
+    "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 100): 2.6% of A",
     "ArmReach-TargetJump-v0": "median endpoint error 33 mm after 5M steps",
     "ArmReach-Perturbed-v0": "median endpoint error 9.1 mm after 5M steps",
 }
@@ -411,7 +418,8 @@ def test_init_from_rescales_to_the_variants_action_unit():
     from agents.policies import AxisSharedPolicy
 
     source = training.MODELS_DIR / "PointReach2D-v0"
-    kwargs = {"state_dependent_std": True, "log_std_init": -2.0}
+    theirs = PPO.load(source / "model.zip", device="cpu")
+    kwargs = dict(theirs.policy_kwargs)  # the shipped architecture (the gain actor)
     model = PPO(
         AxisSharedPolicy,
         gym.make("MinJerk/PointReach2D-TargetJump-v0"),
@@ -423,7 +431,6 @@ def test_init_from_rescales_to_the_variants_action_unit():
     copied = training.warm_start(model.policy, source, scale)
     assert copied[-1] == "actions scaled by 0.25"
     obs = np.random.default_rng(0).uniform(-1, 1, (5, 8)).astype(np.float32)
-    theirs = PPO.load(source / "model.zip", device="cpu")
     np.testing.assert_allclose(
         model.predict(obs, deterministic=True)[0],
         0.25 * theirs.predict(obs, deterministic=True)[0],
