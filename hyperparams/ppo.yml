@@ -104,7 +104,8 @@ MinJerk/PointReach3D-v0:
 # A warm start from the 2-D policy does not re-plan: the 2-D training meets only scaled copies
 # of one reach, so the gain policy's response to the state after a jump is not pinned down
 # (the rescaled gain 2-D policy alone: 40% error of A); training on the jumps meets them.
-# Seed 0 (100 held-out episodes): [FILL]. Tried with the first (MLP-actor) 2-D policy: the
+# Seed 0 (100 held-out episodes): success 6%, error 1.25% of A, jerk cost 1.61x the feedback
+# agent's (stage 1: 2.6%). Tried with the first (MLP-actor) 2-D policy: the
 # rescaled policy fine-tuned at lin_5e-5 (6M steps): 19% error, success 0 (the shipped policy
 # before this one); the plain recipe (MlpPolicy, 12M steps): 58%; the MLP axis recipe from
 # scratch: 49% after 6.75M steps; warm-started at lin_5e-4: 130% within 2.75M steps; at
