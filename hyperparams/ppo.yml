@@ -163,12 +163,12 @@ PointReach1D-v0-order4:
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-4.0)"
 
 # The arm (MuJoCo, no native vector env: DummyVecEnv of gym.make copies). Its observation mixes
-# joint angles, activations and hand state, so observations are normalised too.
-MinJerk/ArmReach-v0: &arm
+# joint angles, activations and hand state, so observations are normalised too. The common
+# recipe is the anchor on the target-jump block; the variants keep 5M steps: 950-1005 s on the
+# first machine (two trainings at a time).
+MinJerk/ArmReach-TargetJump-v0: &arm
   <<: *default
-  # 8M steps (18 min with two trainings at a time): seed 0 success 100%, jerk_ratio 2.48;
-  # seed 1 86%, 5.09 (100 held-out episodes). 5.5M steps: 71%, 2.30 and 71%, 7.61.
-  n_timesteps: !!float 8e6
+  n_timesteps: !!float 5e6
   # Training-only reward weight (the task and its metrics stay the registered ones): the
   # registered 100 left the hand about 2 cm off after 1.6M steps; 1000 presses it to the 5 mm bar.
   train_env_kwargs:
@@ -183,14 +183,25 @@ MinJerk/ArmReach-v0: &arm
   # (20 fixed episodes), jerk_ratio 3.3, against 1.5 mm, 60%, 2.3.
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0)"
 
-# The variants keep 5M steps: 950-1005 s on the first machine (two trainings at a time), where
-# 8M would take about 1550 s, over the 20-minute budget.
-MinJerk/ArmReach-TargetJump-v0:
-  <<: *arm
-  n_timesteps: !!float 5e6
-
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm
-  n_timesteps: !!float 5e6
 
+# ArmReach-v0 in two stages, as the point mass: stage 1 on the registered terminal weight 100
+# (5.5M steps), stage 2 from it with the training-only weight 1000 at lin_1e-4 (2.5M).
+# Seed 0, 100 held-out episodes: stage 1 alone: jerk_ratio 1.24, 2.8 mm, success 86% (814 s);
+# stage 2: 1.38, 0.58 mm, success 100% (384 s; two or three trainings at a time). The registered weight
+# reaches the 5 mm bar given 5.5M steps (it was judged at 1.6M before).
+# One stage with weight 1000 for 8M steps (the policy shipped before): 1.9 mm, success 100%,
+# jerk_ratio 2.48; seed 1 86%, 5.09 (100 held-out episodes). 5.5M steps: 71%, 2.30 and 71%, 7.61.
+ArmReach-v0-stage1:
+  <<: *arm
+  env_id: MinJerk/ArmReach-v0
+  n_timesteps: !!float 5.5e6
+  train_env_kwargs: {}
 
+MinJerk/ArmReach-v0:
+  <<: *arm
+  init_from: models/ArmReach-v0-stage1
+  critic_warmup: !!float 2e5
+  n_timesteps: !!float 2.5e6
+  learning_rate: lin_1e-4

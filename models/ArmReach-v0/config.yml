@@ -1,11 +1,11 @@
 env_id: MinJerk/ArmReach-v0
 preset: MinJerk/ArmReach-v0
 seed: 0
-n_timesteps: 8000000
+n_timesteps: 2500000
 env_kwargs: {}
 hyperparams:
   policy: MlpPolicy
-  n_timesteps: 8000000.0
+  n_timesteps: 2500000.0
   n_envs: 16
   normalize: '{''norm_obs'': True, ''norm_reward'': True}'
   n_steps: 128
@@ -13,7 +13,7 @@ hyperparams:
   n_epochs: 10
   gamma: 1.0
   gae_lambda: 0.98
-  learning_rate: lin_5e-4
+  learning_rate: lin_1e-4
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
@@ -21,6 +21,8 @@ hyperparams:
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0)
   train_env_kwargs:
     terminal_weight: 1000.0
+  init_from: models/ArmReach-v0-stage1
+  critic_warmup: 200000.0
   env_id: MinJerk/ArmReach-v0
 run:
   eval_freq: 50000
