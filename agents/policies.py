@@ -63,8 +63,18 @@ def _check_log_std_min(value: float) -> float:
 ACTORS = ("mlp", "gain")
 
 
+def _check_actor(value: str) -> str:
+    if value not in ACTORS:
+        raise ValueError(f"actor must be one of {ACTORS}, got {value!r}")
+    return value
+
+
 def _check_time_features(value: int) -> int:
-    if isinstance(value, bool) or int(value) != value or not 0 <= int(value) <= 64:
+    try:  # whole numbers only (3 or 3.0); NaN, 2.5, "3" and True are refused
+        whole = not isinstance(value, (bool, str)) and float(value).is_integer()
+    except (TypeError, ValueError):
+        whole = False
+    if not whole or not 0 <= value <= 64:
         raise ValueError(f"time_features must be an integer in [0, 64], got {value!r}")
     return int(value)
 
@@ -93,12 +103,10 @@ class AxisSharedExtractor(nn.Module):
         time_features: int = 0,
     ):
         super().__init__()
-        if actor not in ACTORS:
-            raise ValueError(f"actor must be one of {ACTORS}, got {actor!r}")
         self.dim = dim
         self.order = axis_layout(obs_size, dim)
         self.outputs = 2 if state_dependent_std else 1
-        self.actor_kind = actor
+        self.actor_kind = _check_actor(actor)
         self.time_features = _check_time_features(time_features)
         clock_size = 2 + 2 * self.time_features
         frequencies = np.pi * th.arange(1, self.time_features + 1, dtype=th.float32)
@@ -126,34 +134,37 @@ class AxisSharedExtractor(nn.Module):
         phase = obs[:, -2:-1] * self.frequencies
         return th.cat([obs[:, -2:], th.sin(phase), th.cos(phase)], dim=1)
 
-    def axes(self, obs: th.Tensor) -> th.Tensor:
-        """(batch, obs) -> (batch, dim, order + clock): each axis's derivatives, then the clock."""
-        batch = obs.shape[0]
-        blocks = obs[:, : self.order * self.dim].reshape(batch, self.order, self.dim)
-        clock = self.clock(obs)
-        shared = clock[:, None, :].expand(batch, self.dim, clock.shape[1])
-        return th.cat([blocks.transpose(1, 2), shared], dim=2)
+    def blocks(self, obs: th.Tensor) -> th.Tensor:
+        """(batch, obs) -> (batch, order, dim): derivative k of every axis in block k."""
+        return obs[:, : self.order * self.dim].reshape(obs.shape[0], self.order, self.dim)
 
-    def forward_actor(self, obs: th.Tensor) -> th.Tensor:
+    def axes(self, obs: th.Tensor, clock: th.Tensor | None = None) -> th.Tensor:
+        """(batch, obs) -> (batch, dim, order + clock): each axis's derivatives, then the clock."""
+        clock = self.clock(obs) if clock is None else clock
+        shared = clock[:, None, :].expand(obs.shape[0], self.dim, clock.shape[1])
+        return th.cat([self.blocks(obs).transpose(1, 2), shared], dim=2)
+
+    def forward_actor(self, obs: th.Tensor, clock: th.Tensor | None = None) -> th.Tensor:
         """The mean action (batch, dim), then (state_dependent_std) the log std offsets."""
+        clock = self.clock(obs) if clock is None else clock
         if self.actor_kind == "gain":
-            batch = obs.shape[0]
-            out = self.actor(self.clock(obs))  # (batch, order [+ 1])
-            blocks = obs[:, : self.order * self.dim].reshape(batch, self.order, self.dim)
-            mean = (out[:, : self.order, None] * blocks).sum(dim=1)  # (batch, dim)
+            out = self.actor(clock)  # (batch, order [+ 1])
+            mean = (out[:, : self.order, None] * self.blocks(obs)).sum(dim=1)  # (batch, dim)
             if self.outputs == 1:
                 return mean
-            return th.cat([mean, out[:, self.order :].expand(batch, self.dim)], dim=1)
-        out = self.actor(self.axes(obs))  # (batch, dim, outputs)
+            return th.cat([mean, out[:, self.order :].expand(obs.shape[0], self.dim)], dim=1)
+        out = self.actor(self.axes(obs, clock))  # (batch, dim, outputs)
         return out.transpose(1, 2).reshape(obs.shape[0], self.dim * self.outputs)
 
-    def forward_critic(self, obs: th.Tensor) -> th.Tensor:
-        per_axis = self.critic_axis(self.axes(obs)).sum(dim=1)
-        full = obs if not self.time_features else th.cat([obs, self.clock(obs)[:, 2:]], dim=1)
+    def forward_critic(self, obs: th.Tensor, clock: th.Tensor | None = None) -> th.Tensor:
+        clock = self.clock(obs) if clock is None else clock
+        per_axis = self.critic_axis(self.axes(obs, clock)).sum(dim=1)
+        full = th.cat([obs, clock[:, 2:]], dim=1) if self.time_features else obs
         return per_axis + self.critic_full(full)
 
     def forward(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        return self.forward_actor(obs), self.forward_critic(obs)
+        clock = self.clock(obs)  # once for both heads
+        return self.forward_actor(obs, clock), self.forward_critic(obs, clock)
 
 
 class AxisSharedPolicy(ActorCriticPolicy):
@@ -177,9 +188,7 @@ class AxisSharedPolicy(ActorCriticPolicy):
         **kwargs: Any,
     ):
         kwargs.setdefault("activation_fn", nn.Tanh)
-        if actor not in ACTORS:
-            raise ValueError(f"actor must be one of {ACTORS}, got {actor!r}")
-        self.actor_kind = actor
+        self.actor_kind = _check_actor(actor)
         self.time_features = _check_time_features(time_features)
         self.state_dependent_std = bool(state_dependent_std)
         self.log_std_min = _check_log_std_min(log_std_min)

@@ -266,5 +266,6 @@ def test_time_features_encode_the_clock_and_survive_save(tmp_path):
     assert "mlp_extractor.frequencies" not in model.policy.state_dict()  # derived, not saved
     old_style = {**model.policy.state_dict(), "mlp_extractor.frequencies": extractor.frequencies}
     model.policy.load_state_dict(old_style)  # saved while it was a persistent buffer
-    with pytest.raises(ValueError, match="time_features must be an integer in \\[0, 64\\]"):
-        make_model("MinJerk/PointReach2D-v0", time_features=-1)
+    for bad in (-1, 65, 2.5, float("nan"), True, "3"):
+        with pytest.raises(ValueError, match="time_features must be an integer in \\[0, 64\\]"):
+            make_model("MinJerk/PointReach2D-v0", time_features=bad)
