@@ -148,6 +148,20 @@ def lq_solution(order: int, steps: int, cost_weight: float, terminal_weight: flo
     return gains, p
 
 
+def optimal_action_gains(config: PointReachConfig, steps: int) -> np.ndarray:
+    """The LQ optimum of ``config``'s reward as gains on the observation, in action units.
+
+    (steps, order): the ``optimal`` agent's action on each axis at step k is
+    ``sum_j gains[k, j] e^(j)`` (before clipping), with e^(j) the observation's error blocks;
+    the same layout as ``AxisSharedPolicy.gain_schedule``.
+    """
+    weights = config.weights
+    gains, _ = lq_solution(
+        config.cost_order, int(steps), weights.cost_weight, weights.terminal_weight
+    )
+    return -np.asarray(gains) / (config.action_scale * peak_normalised_input(config.cost_order))
+
+
 class OptimalAgent(PointAgent):
     """The exact optimum of the environment's own reward (finite-horizon LQ, Riccati).
 

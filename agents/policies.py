@@ -230,6 +230,29 @@ class AxisSharedPolicy(ActorCriticPolicy):
             last.bias[rows] *= factor
             self.log_std += float(np.log(factor))
 
+    def gain_schedule(self, steps: int) -> np.ndarray:
+        """The gains of the gain actor at each control step of a ``steps``-step movement.
+
+        Returns (steps, order): row k holds g_0..g_{n-1} at step k (time to go 1 - k/steps,
+        control step 1/steps), so the mean action on each axis is ``sum_j g[k, j] e^(j)``
+        in the observation's units (actions, not clipped). Compare them with
+        ``agents.point_baselines.optimal_action_gains``: a policy is only pinned down along the
+        states it visits, so gains far from the optimum's show what training never met.
+        """
+        extractor = self.mlp_extractor
+        if extractor.actor_kind != "gain":
+            raise ValueError(
+                f"gain_schedule needs actor='gain', this policy has actor={extractor.actor_kind!r}"
+            )
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+        k = np.arange(steps)
+        obs = np.zeros((steps, extractor.order * extractor.dim + 2), dtype=np.float32)
+        obs[:, -2], obs[:, -1] = 1.0 - k / steps, 1.0 / steps
+        with th.no_grad():
+            out = extractor.actor(extractor.clock(th.as_tensor(obs, device=self.device)))
+        return out[:, : extractor.order].cpu().numpy().astype(np.float64)
+
     def _build_mlp_extractor(self) -> None:
         arch = self.net_arch
         if isinstance(arch, dict):

@@ -9,7 +9,9 @@ Figures (PNG under ``<out>/figures/``), each with axes in units:
 (d) ``responses.png``: target-jump and perturbation responses (path and speed) of each agent;
 (e) ``arm_centre_out.png``: the arm's hand paths to the 8 centre-out targets per agent;
 (f) ``summary.png``: jerk_ratio and endpoint_error per agent per task;
-(g) ``learning_curves.png``: PPO learning curves of the shipped runs.
+(g) ``learning_curves.png``: PPO learning curves of the shipped runs;
+(h) ``learned_gains.png``: the feedback gains of the gain-actor PPO policies against the LQ
+    optimum's (``AxisSharedPolicy.gain_schedule``).
 """
 
 from __future__ import annotations
@@ -425,6 +427,66 @@ def figure_learning_curves(model_root: Path, path: Path) -> Path | None:
     return _save(fig, path)
 
 
+def gain_schedules(model_root: Path) -> dict[str, dict[str, Any]]:
+    """Feedback gains of the shipped gain-actor PPO policies beside the LQ optimum's.
+
+    name -> {"env", "t" (t/D of each step), "learned", "optimal"}: (steps, order) arrays of
+    K in ``u = -K e`` (units of A and D, the layout of ``agents.point_baselines.lq_solution``).
+    """
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the tasks)
+    from agents.point_baselines import optimal_action_gains
+    from agents.policies import AxisSharedPolicy
+    from agents.ppo import PPOAgent
+    from envs.point_reach import peak_normalised_input
+
+    out: dict[str, dict[str, Any]] = {}
+    for folder in sorted(Path(model_root).glob("PointReach*")):
+        if folder.name.endswith("-stage1") or not (folder / "model.zip").exists():
+            continue  # stage-1 policies are a step of a recipe, not a reference policy
+        agent = PPOAgent.load(folder)
+        policy = agent.model.policy
+        if not isinstance(policy, AxisSharedPolicy) or policy.mlp_extractor.actor_kind != "gain":
+            continue
+        env = gym.make(agent.env_id, **agent.env_kwargs)
+        try:
+            config = env.unwrapped.config
+        finally:
+            env.close()
+        steps = int(round(config.duration_range[0] / config.control_step))
+        unit = config.action_scale * peak_normalised_input(config.cost_order)
+        out[folder.name] = {
+            "env": agent.env_id,
+            "t": np.arange(steps) / steps,
+            "learned": -unit * policy.gain_schedule(steps),
+            "optimal": -unit * optimal_action_gains(config, steps),
+        }
+    return out
+
+
+def figure_gains(schedules: dict[str, dict[str, Any]], path: Path) -> Path | None:
+    """(h) The learned feedback gains of the gain-actor PPO policies against the LQ optimum."""
+    if not schedules:
+        return None
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharex=True)
+    names = ("position", "velocity", "acceleration")
+    reference = next(iter(schedules.values()))
+    for j, ax in enumerate(axes):
+        ax.plot(reference["t"], reference["optimal"][:, j], "k", lw=2, label="LQ optimum")
+        for name, item in schedules.items():
+            ax.plot(item["t"], item["learned"][:, j], label=f"PPO {name}")
+        ax.set_title(f"{names[j]} gain K_{j} (units of A and D)")
+        ax.set_xlabel("t / D")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(
+        "feedback gains of the gain-actor PPO policies (u = -K e per axis) against the optimum"
+    )
+    return _save(fig, path)
+
+
 # ---- the whole report -------------------------------------------------------------------------
 
 
@@ -506,6 +568,13 @@ def build_report(results: Sequence[dict[str, Any]], jobs, out_dir: Path) -> list
         paths.append(made)
     paths.append(figure_summary(results, figures / "summary.png"))
     made = figure_learning_curves(model_root, figures / "learning_curves.png")
+    if made:
+        paths.append(made)
+    try:
+        schedules = gain_schedules(model_root)
+    except (FileNotFoundError, ValueError):  # a model that does not load is reported elsewhere
+        schedules = {}
+    made = figure_gains(schedules, figures / "learned_gains.png")
     if made:
         paths.append(made)
     return paths

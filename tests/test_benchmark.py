@@ -149,6 +149,7 @@ def test_benchmark_writes_everything_and_a_rerun_skips(tmp_path):
         "summary",
         "responses",
         "agents_PointReach1D-v0",
+        "learned_gains",
     ):
         assert (tmp_path / "figures" / f"{figure}.png").stat().st_size > 1000
     table = (tmp_path / "benchmark.md").read_text()

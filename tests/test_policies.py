@@ -6,6 +6,7 @@ import pytest
 import torch as th
 
 import envs  # noqa: F401
+from agents.point_baselines import optimal_action_gains
 from agents.policies import AxisSharedPolicy, axis_layout
 from agents.training import resolve_policy
 
@@ -233,6 +234,55 @@ def test_gain_actor_can_represent_the_optimal_law():
     ours, theirs = movement(model), movement(make("optimal", gym.make("MinJerk/PointReach1D-v0")))
     assert ours["jerk_ratio"] == pytest.approx(theirs["jerk_ratio"], rel=0.01)
     assert ours["endpoint_error"] < 0.01 * ours["amplitude"]
+    # and gain_schedule reads the regressed gains back in the optimum's layout
+    config = gym.make("MinJerk/PointReach1D-v0").unwrapped.config
+    learned, optimal = model.policy.gain_schedule(steps), optimal_action_gains(config, steps)
+    assert learned.shape == optimal.shape == (steps, 3)
+    scale = np.abs(optimal).max(axis=0)
+    assert np.abs(learned - optimal).max(axis=0) == pytest.approx(0.0, abs=0.05 * scale.max())
+
+
+@pytest.mark.parametrize("env_id", ["MinJerk/PointReach1D-v0", "MinJerk/PointReach2D-v0"])
+def test_gain_schedule_gives_the_mean_action(env_id):
+    model = make_model(env_id, actor="gain", time_features=4)
+    with th.no_grad():
+        model.policy.mlp_extractor.actor[-1].weight.normal_(0.0, 0.5)
+    env = gym.make(env_id)
+    dim, steps = env.unwrapped.config.dim, 50
+    gains = model.policy.gain_schedule(steps)
+    rng = np.random.default_rng(2)
+    for k in (0, 17, 49):
+        obs = np.zeros(3 * dim + 2, dtype=np.float32)
+        obs[:-2] = rng.uniform(-0.3, 0.3, 3 * dim)
+        obs[-2], obs[-1] = 1.0 - k / steps, 1.0 / steps
+        mean = model.policy.get_distribution(th.as_tensor(obs[None])).distribution.mean
+        expected = gains[k] @ obs[: 3 * dim].reshape(3, dim)
+        np.testing.assert_allclose(mean.detach().numpy()[0], expected, rtol=1e-4, atol=1e-6)
+
+
+def test_optimal_action_gains_are_the_optimal_agents_law():
+    from agents import make
+
+    env = gym.make("MinJerk/PointReach2D-TargetJump-v0")  # action_scale 8
+    config, steps = env.unwrapped.config, 50
+    agent = make("optimal", env)
+    gains = optimal_action_gains(config, steps)
+    rng = np.random.default_rng(3)
+    for k in (0, 25, 49):
+        obs = np.zeros(8)
+        obs[:6] = rng.uniform(-0.01, 0.01, 6)  # small: no clipping
+        obs[-2], obs[-1] = 1.0 - k / steps, 1.0 / steps
+        action, _ = agent.predict(obs, deterministic=True)
+        np.testing.assert_allclose(action, gains[k] @ obs[:6].reshape(3, 2), rtol=1e-9)
+
+
+def test_gain_schedule_needs_the_gain_actor_and_whole_steps():
+    with pytest.raises(ValueError, match="actor='gain'"):
+        make_model("MinJerk/PointReach1D-v0").policy.gain_schedule(50)
+    policy = make_model("MinJerk/PointReach1D-v0", actor="gain").policy
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(ValueError, match="steps must be an integer >= 1"):
+            policy.gain_schedule(bad)
 
 
 def test_unknown_actor_is_refused():
@@ -269,3 +319,19 @@ def test_time_features_encode_the_clock_and_survive_save(tmp_path):
     for bad in (-1, 65, 2.5, float("nan"), True, "3"):
         with pytest.raises(ValueError, match="time_features must be an integer in \\[0, 64\\]"):
             make_model("MinJerk/PointReach2D-v0", time_features=bad)
+
+
+def test_report_reads_the_gains_of_the_shipped_gain_policies():
+    from pathlib import Path
+
+    from agents.point_baselines import lq_solution
+    from agents.report import gain_schedules
+
+    schedules = gain_schedules(Path(__file__).resolve().parents[1] / "models")
+    assert {"PointReach2D-v0", "PointReach2D-TargetJump-v0"} <= set(schedules)
+    assert not any(name.endswith("-stage1") for name in schedules)
+    optimal, _ = lq_solution(3, 50, 1.0, 1000.0)
+    for item in schedules.values():
+        assert item["learned"].shape == (50, 3) and np.isfinite(item["learned"]).all()
+        np.testing.assert_allclose(item["optimal"], optimal, rtol=1e-12)  # K, units of A and D
+        assert item["t"][0] == 0.0 and item["t"][-1] == pytest.approx(0.98)
