@@ -189,7 +189,8 @@ MinJerk/ArmReach-Perturbed-v0:
 # ArmReach-v0 in two stages, as the point mass: stage 1 on the registered terminal weight 100
 # (5.5M steps), stage 2 from it with the training-only weight 1000 at lin_1e-4 (2.5M).
 # Seed 0, 100 held-out episodes: stage 1 alone: jerk_ratio 1.24, 2.8 mm, success 86% (814 s);
-# stage 2: 1.38, 0.58 mm, success 100% (384 s; two or three trainings at a time). The registered weight
+# stage 2: 1.38, 0.58 mm, success 100% (384 s; two or three trainings at a time); seeds 1 and 2:
+# 0.80 mm, 100%, 1.34 and 1.29 mm, 100%, 1.28 (3 seeds: jerk_ratio 1.335 +- 0.126). The registered weight
 # reaches the 5 mm bar given 5.5M steps (it was judged at 1.6M before).
 # One stage with weight 1000 for 8M steps (the policy shipped before): 1.9 mm, success 100%,
 # jerk_ratio 2.48; seed 1 86%, 5.09 (100 held-out episodes). 5.5M steps: 71%, 2.30 and 71%, 7.61.
