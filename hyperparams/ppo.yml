@@ -105,7 +105,10 @@ MinJerk/PointReach3D-v0:
 # of one reach, so the gain policy's response to the state after a jump is not pinned down
 # (the rescaled gain 2-D policy alone: 40% error of A); training on the jumps meets them.
 # Seed 0 (100 held-out episodes): success 6%, error 1.25% of A, jerk cost 1.61x the feedback
-# agent's (stage 1: 2.6%). Tried with the first (MLP-actor) 2-D policy: the
+# agent's (stage 1: 2.6%). It under-corrects late jumps (8% of A off after jumps at 0.3-0.4 D):
+# its late position gains are 5-10x below the LQ optimum's (docs/training.md). Tried in stage 2
+# (2026-12-16, all worse, stopped): training-only terminal weight 10000; 256 copies with batch
+# 8000; training-only jump_window (0.1, 0.6). Tried with the first (MLP-actor) 2-D policy: the
 # rescaled policy fine-tuned at lin_5e-5 (6M steps): 19% error, success 0 (the shipped policy
 # before this one); the plain recipe (MlpPolicy, 12M steps): 58%; the MLP axis recipe from
 # scratch: 49% after 6.75M steps; warm-started at lin_5e-4: 130% within 2.75M steps; at
@@ -154,7 +157,8 @@ PointReach1D-v0-order2:
 
 # With snap as the action, exploration noise at log_std -2 costs ~20000 in the terminal term
 # (jerk error (j D^3/A)^2): PPO kept the point still (91% error after 12M steps at log_std -2;
-# 72% at -4, the shipped preset; the 2-D recipe's state-dependent noise: 100% after 4.25M).
+# 72% at -4, the shipped preset; the 2-D recipe's state-dependent noise: 100% after 4.25M;
+# the 2-D gain actor: 200% (overshoot) after 3.5M).
 PointReach1D-v0-order4:
   <<: *default
   env_id: MinJerk/PointReach1D-v0
