@@ -465,22 +465,39 @@ def gain_schedules(model_root: Path) -> dict[str, dict[str, Any]]:
     return out
 
 
+def comparable_schedules(schedules: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """The schedules that share the first one's optimum (same order and weights): one figure."""
+    if not schedules:
+        return {}
+    reference = next(iter(schedules.values()))["optimal"]
+    return {
+        name: item
+        for name, item in schedules.items()
+        if np.shape(item["optimal"]) == np.shape(reference)
+        and np.array_equal(item["optimal"], reference)
+    }
+
+
 def figure_gains(schedules: dict[str, dict[str, Any]], path: Path) -> Path | None:
     """(h) The learned feedback gains of the gain-actor PPO policies against the LQ optimum."""
     if not schedules:
         return None
+    from envs.analytic import DERIVATIVE_NAMES
+
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharex=True)
-    names = ("position", "velocity", "acceleration")
     reference = next(iter(schedules.values()))
-    for j, ax in enumerate(axes):
+    order = reference["optimal"].shape[1]
+    # one LQ curve per panel: only the policies whose optimum it is (same order, same weights)
+    same = comparable_schedules(schedules)
+    fig, axes = plt.subplots(1, order, figsize=(4.4 * order, 3.8), sharex=True)
+    for j, ax in enumerate(np.atleast_1d(axes)):
         ax.plot(reference["t"], reference["optimal"][:, j], "k", lw=2, label="LQ optimum")
-        for name, item in schedules.items():
+        for name, item in same.items():
             ax.plot(item["t"], item["learned"][:, j], label=f"PPO {name}")
-        ax.set_title(f"{names[j]} gain K_{j} (units of A and D)")
+        ax.set_title(f"{DERIVATIVE_NAMES[j]} gain K_{j} (units of A and D)")
         ax.set_xlabel("t / D")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
+    np.atleast_1d(axes)[0].legend(fontsize=7)
     fig.suptitle(
         "feedback gains of the gain-actor PPO policies (u = -K e per axis) against the optimum"
     )

@@ -335,3 +335,17 @@ def test_report_reads_the_gains_of_the_shipped_gain_policies():
         assert item["learned"].shape == (50, 3) and np.isfinite(item["learned"]).all()
         np.testing.assert_allclose(item["optimal"], optimal, rtol=1e-12)  # K, units of A and D
         assert item["t"][0] == 0.0 and item["t"][-1] == pytest.approx(0.98)
+
+
+def test_gain_figure_keeps_to_the_policies_of_its_optimum(tmp_path):
+    from agents.report import comparable_schedules, figure_gains
+
+    t = np.arange(50) / 50
+    ones = {"t": t, "learned": np.ones((50, 4)), "optimal": np.full((50, 4), 2.0)}
+    other = {"t": t, "learned": np.ones((50, 3)), "optimal": np.zeros((50, 3))}
+    same = dict(ones, learned=np.zeros((50, 4)))
+    schedules = {"snap": ones, "jerk": other, "snap2": same}
+    assert list(comparable_schedules(schedules)) == ["snap", "snap2"]
+    assert list(comparable_schedules({"jerk": other, "snap": ones})) == ["jerk"]
+    assert figure_gains(schedules, tmp_path / "gains.png").stat().st_size > 1000  # 4 panels
+    assert figure_gains({}, tmp_path / "none.png") is None
