@@ -436,7 +436,7 @@ def gain_schedules(model_root: Path) -> dict[str, dict[str, Any]]:
     import gymnasium as gym
 
     import envs  # noqa: F401  (registers the tasks)
-    from agents.point_baselines import optimal_action_gains
+    from agents.point_baselines import lq_solution
     from agents.policies import AxisSharedPolicy
     from agents.ppo import PPOAgent
     from envs.point_reach import peak_normalised_input
@@ -454,13 +454,17 @@ def gain_schedules(model_root: Path) -> dict[str, dict[str, Any]]:
             config = env.unwrapped.config
         finally:
             env.close()
-        steps = int(round(config.duration_range[0] / config.control_step))
-        unit = config.action_scale * peak_normalised_input(config.cost_order)
+        steps = config.steps_for(config.duration_range[0])
+        weights = config.weights
+        optimal, _ = lq_solution(
+            config.cost_order, steps, weights.cost_weight, weights.terminal_weight
+        )
+        unit = config.action_scale * peak_normalised_input(config.cost_order)  # input of action 1
         out[folder.name] = {
             "env": agent.env_id,
             "t": np.arange(steps) / steps,
             "learned": -unit * policy.gain_schedule(steps),
-            "optimal": -unit * optimal_action_gains(config, steps),
+            "optimal": np.asarray(optimal),
         }
     return out
 
@@ -485,10 +489,10 @@ def figure_gains(schedules: dict[str, dict[str, Any]], path: Path) -> Path | Non
     from envs.analytic import DERIVATIVE_NAMES
 
     plt = _pyplot()
-    reference = next(iter(schedules.values()))
-    order = reference["optimal"].shape[1]
     # one LQ curve per panel: only the policies whose optimum it is (same order, same weights)
     same = comparable_schedules(schedules)
+    reference = next(iter(same.values()))
+    order = reference["optimal"].shape[1]
     fig, axes = plt.subplots(1, order, figsize=(4.4 * order, 3.8), sharex=True)
     for j, ax in enumerate(np.atleast_1d(axes)):
         ax.plot(reference["t"], reference["optimal"][:, j], "k", lw=2, label="LQ optimum")
