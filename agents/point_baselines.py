@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from agents.controllers import discrete_min_derivative_plan, replanning_control
+from envs import _checks
 from envs.analytic import chain_integrator, cost_constant
 from envs.point_reach import PointReachConfig, peak_normalised_input
 
@@ -157,7 +158,10 @@ def optimal_action_gains(config: PointReachConfig, steps: int) -> np.ndarray:
     """
     weights = config.weights
     gains, _ = lq_solution(
-        config.cost_order, int(steps), weights.cost_weight, weights.terminal_weight
+        config.cost_order,
+        _checks.integer("steps", steps, 1),
+        weights.cost_weight,
+        weights.terminal_weight,
     )
     return -np.asarray(gains) / (config.action_scale * peak_normalised_input(config.cost_order))
 

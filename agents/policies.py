@@ -43,6 +43,8 @@ import torch as th
 from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
 
+from envs import _checks
+
 
 def _mlp(sizes: list[int], activation: type[nn.Module]) -> nn.Sequential:
     layers: list[nn.Module] = []
@@ -244,8 +246,7 @@ class AxisSharedPolicy(ActorCriticPolicy):
             raise ValueError(
                 f"gain_schedule needs actor='gain', this policy has actor={extractor.actor_kind!r}"
             )
-        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
-            raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+        steps = _checks.integer("steps", steps, 1)
         k = np.arange(steps)
         obs = np.zeros((steps, extractor.order * extractor.dim + 2), dtype=np.float32)
         obs[:, -2], obs[:, -1] = 1.0 - k / steps, 1.0 / steps

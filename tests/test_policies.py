@@ -280,9 +280,12 @@ def test_gain_schedule_needs_the_gain_actor_and_whole_steps():
     with pytest.raises(ValueError, match="actor='gain'"):
         make_model("MinJerk/PointReach1D-v0").policy.gain_schedule(50)
     policy = make_model("MinJerk/PointReach1D-v0", actor="gain").policy
-    for bad in (0, -3, 2.5, True):
+    config = gym.make("MinJerk/PointReach1D-v0").unwrapped.config
+    for bad in (0, -3, 2.5, True, float("nan")):
         with pytest.raises(ValueError, match="steps must be an integer >= 1"):
             policy.gain_schedule(bad)
+        with pytest.raises(ValueError, match="steps must be an integer >= 1"):
+            optimal_action_gains(config, bad)
 
 
 def test_unknown_actor_is_refused():
