@@ -15,6 +15,16 @@ LQ: ``agents.point_baselines.lq_solution``); this is the time-varying analogue o
 policies of Mania et al. (2018). It is a stronger prior than the axis sharing: the policy can
 only ever be a linear feedback law, so it says nothing about how a generic network moves.
 
+With ``time_scaling=c`` (gain actor only) the gain on derivative k is divided by
+``(tau + c)^(n-k)``, tau the time to go: ``mean = sum_k g_k(tau, h) e^(k) / (tau + c)^(n-k)``.
+Time to go is the only time scale of a controller that re-plans, so the optimal gains grow as
+it shrinks: Hoff & Arbib's minimum-jerk law is ``-(60 e / tau^3 + 36 e' / tau^2 + 9 e'' / tau)``,
+and the LQ optimum of the reward times ``tau^(n-k)`` is about (56, 34, 9) early in the movement,
+falling smoothly towards 0 at the end, where the finite terminal weight and the last steps take
+over (``lq_solution``). Without the scaling the MLP must output gains that grow 10-100-fold
+over the movement; with it, slowly varying numbers of order 1. The offset c keeps the factor
+finite at the last step (tau = h).
+
 With ``time_features=F`` every network also sees ``sin(pi f tau)`` and ``cos(pi f tau)`` for
 f = 1..F (a Fourier encoding of the clock, as the positional encodings of sequence models):
 without it a tanh MLP of tau is nearly constant in tau, and the optimal gains are not.
@@ -81,6 +91,18 @@ def _check_time_features(value: int) -> int:
     return int(value)
 
 
+def _check_time_scaling(value: float | None) -> float | None:
+    if value is None:
+        return None
+    try:  # numbers only: True and "0.1" are refused
+        number = float("nan") if isinstance(value, (bool, str)) else float(value)
+    except (TypeError, ValueError):
+        number = float("nan")
+    if not 0.0 <= number <= 10.0:  # NaN fails too
+        raise ValueError(f"time_scaling must be None or a number in [0, 10], got {value!r}")
+    return number
+
+
 def axis_layout(obs_size: int, dim: int) -> int:
     """The number of derivative blocks ``order`` of a point-mass observation; ValueError if none."""
     if dim < 1 or (obs_size - 2) % dim or (obs_size - 2) // dim < 1:
@@ -103,6 +125,7 @@ class AxisSharedExtractor(nn.Module):
         state_dependent_std: bool = False,
         actor: str = "mlp",
         time_features: int = 0,
+        time_scaling: float | None = None,
     ):
         super().__init__()
         self.dim = dim
@@ -110,6 +133,14 @@ class AxisSharedExtractor(nn.Module):
         self.outputs = 2 if state_dependent_std else 1
         self.actor_kind = _check_actor(actor)
         self.time_features = _check_time_features(time_features)
+        self.time_scaling = _check_time_scaling(time_scaling)
+        if self.time_scaling is not None and self.actor_kind != "gain":
+            raise ValueError(f"time_scaling needs actor='gain', got actor={actor!r}")
+        # tau = 0 at the last step only when c = 0 and the step is 0: keep the factor finite
+        self.tau_floor = 1e-3
+        # the power n - k of the time-to-go factor of derivative k
+        powers = th.arange(self.order, 0, -1, dtype=th.float32)
+        self.register_buffer("powers", powers, persistent=False)
         clock_size = 2 + 2 * self.time_features
         frequencies = np.pi * th.arange(1, self.time_features + 1, dtype=th.float32)
         # not persistent: derived from time_features, and saved policies stay loadable
@@ -127,6 +158,7 @@ class AxisSharedExtractor(nn.Module):
     def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
         # policies saved while the buffer was persistent carry it: it is derived, drop it
         state_dict.pop(prefix + "frequencies", None)
+        state_dict.pop(prefix + "powers", None)
         super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     def clock(self, obs: th.Tensor) -> th.Tensor:
@@ -146,11 +178,23 @@ class AxisSharedExtractor(nn.Module):
         shared = clock[:, None, :].expand(obs.shape[0], self.dim, clock.shape[1])
         return th.cat([self.blocks(obs).transpose(1, 2), shared], dim=2)
 
+    def gains(self, obs: th.Tensor, clock: th.Tensor | None = None) -> th.Tensor:
+        """Gain actor: (batch, obs) -> (batch, order [+ 1]): the gains on e^(0..n-1), with the
+        time-to-go factor of ``time_scaling`` applied, then (state_dependent_std) the log std
+        offset."""
+        clock = self.clock(obs) if clock is None else clock
+        out = self.actor(clock)
+        if self.time_scaling is None:
+            return out
+        tau = th.clamp(obs[:, -2:-1] + self.time_scaling, min=self.tau_floor)
+        factor = tau ** (-self.powers)  # (batch, order)
+        return th.cat([out[:, : self.order] * factor, out[:, self.order :]], dim=1)
+
     def forward_actor(self, obs: th.Tensor, clock: th.Tensor | None = None) -> th.Tensor:
         """The mean action (batch, dim), then (state_dependent_std) the log std offsets."""
         clock = self.clock(obs) if clock is None else clock
         if self.actor_kind == "gain":
-            out = self.actor(clock)  # (batch, order [+ 1])
+            out = self.gains(obs, clock)  # (batch, order [+ 1])
             mean = (out[:, : self.order, None] * self.blocks(obs)).sum(dim=1)  # (batch, dim)
             if self.outputs == 1:
                 return mean
@@ -178,6 +222,8 @@ class AxisSharedPolicy(ActorCriticPolicy):
     ``state_dependent_std=True`` the log std gets a learned per-axis offset; ``actor="gain"``
     makes the actor a time-varying linear feedback law (see the module docstring). The log std is
     clamped to [``log_std_min``, 2] (default -20: no floor); a floor keeps PPO exploring.
+    ``time_scaling=c`` divides the gain actor's gains by powers of the time to go plus c (see
+    the module docstring; default None: no scaling).
     """
 
     def __init__(
@@ -187,11 +233,15 @@ class AxisSharedPolicy(ActorCriticPolicy):
         log_std_min: float = -20.0,
         actor: str = "mlp",
         time_features: int = 0,
+        time_scaling: float | None = None,
         **kwargs: Any,
     ):
         kwargs.setdefault("activation_fn", nn.Tanh)
         self.actor_kind = _check_actor(actor)
         self.time_features = _check_time_features(time_features)
+        self.time_scaling = _check_time_scaling(time_scaling)
+        if self.time_scaling is not None and self.actor_kind != "gain":
+            raise ValueError(f"time_scaling needs actor='gain', got actor={actor!r}")
         self.state_dependent_std = bool(state_dependent_std)
         self.log_std_min = _check_log_std_min(log_std_min)
         super().__init__(*args, **kwargs)
@@ -203,6 +253,7 @@ class AxisSharedPolicy(ActorCriticPolicy):
             log_std_min=self.log_std_min,
             actor=self.actor_kind,
             time_features=self.time_features,
+            time_scaling=self.time_scaling,
         )
         return data
 
@@ -251,7 +302,7 @@ class AxisSharedPolicy(ActorCriticPolicy):
         obs = np.zeros((steps, extractor.order * extractor.dim + 2), dtype=np.float32)
         obs[:, -2], obs[:, -1] = 1.0 - k / steps, 1.0 / steps
         with th.no_grad():
-            out = extractor.actor(extractor.clock(th.as_tensor(obs, device=self.device)))
+            out = extractor.gains(th.as_tensor(obs, device=self.device))
         return out[:, : extractor.order].cpu().numpy().astype(np.float64)
 
     def _build_mlp_extractor(self) -> None:
@@ -267,6 +318,7 @@ class AxisSharedPolicy(ActorCriticPolicy):
             self.state_dependent_std,
             self.actor_kind,
             self.time_features,
+            self.time_scaling,
         )
 
     def _build(self, lr_schedule) -> None:
@@ -282,6 +334,12 @@ class AxisSharedPolicy(ActorCriticPolicy):
             ):
                 nn.init.orthogonal_(head[-1].weight, gain=gain)
                 nn.init.zeros_(head[-1].bias)
+            if self.time_scaling is not None:
+                # the time-to-go factor reaches (h + c)^-n at the last step (~600 for jerk,
+                # c = 0.1): start from zero gains (the `zero` agent), not from random ones
+                # that it would blow up into saturated commands
+                with th.no_grad():
+                    self.mlp_extractor.actor[-1].weight[: self.mlp_extractor.order] = 0.0
         self.optimizer = self.optimizer_class(
             self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
         )

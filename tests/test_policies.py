@@ -242,9 +242,10 @@ def test_gain_actor_can_represent_the_optimal_law():
     assert np.abs(learned - optimal).max(axis=0) == pytest.approx(0.0, abs=0.05 * scale.max())
 
 
+@pytest.mark.parametrize("time_scaling", [None, 0.3])
 @pytest.mark.parametrize("env_id", ["MinJerk/PointReach1D-v0", "MinJerk/PointReach2D-v0"])
-def test_gain_schedule_gives_the_mean_action(env_id):
-    model = make_model(env_id, actor="gain", time_features=4)
+def test_gain_schedule_gives_the_mean_action(env_id, time_scaling):
+    model = make_model(env_id, actor="gain", time_features=4, time_scaling=time_scaling)
     with th.no_grad():
         model.policy.mlp_extractor.actor[-1].weight.normal_(0.0, 0.5)
     env = gym.make(env_id)
@@ -322,6 +323,37 @@ def test_time_features_encode_the_clock_and_survive_save(tmp_path):
     for bad in (-1, 65, 2.5, float("nan"), True, "3"):
         with pytest.raises(ValueError, match="time_features must be an integer in \\[0, 64\\]"):
             make_model("MinJerk/PointReach2D-v0", time_features=bad)
+
+
+def test_time_scaling_divides_the_gains_by_powers_of_the_time_to_go(tmp_path):
+    plain = make_model("MinJerk/PointReach2D-v0", actor="gain", time_features=2)
+    scaled = make_model("MinJerk/PointReach2D-v0", actor="gain", time_features=2, time_scaling=0.3)
+    # the scaled actor starts from zero gains: its first policy is the `zero` agent
+    assert not scaled.policy.mlp_extractor.actor[-1].weight[:3].any()
+    assert plain.policy.mlp_extractor.actor[-1].weight[:3].abs().min() > 0
+    scaled.policy.load_state_dict(plain.policy.state_dict())  # same MLP: the factor differs
+    with th.no_grad():
+        scaled.policy.mlp_extractor.actor[-1].weight.normal_(0.0, 0.5)
+    plain.policy.load_state_dict(scaled.policy.state_dict())
+    steps = 50
+    tau = 1.0 - np.arange(steps) / steps
+    factor = (tau[:, None] + 0.3) ** -np.array([3.0, 2.0, 1.0])
+    np.testing.assert_allclose(
+        scaled.policy.gain_schedule(steps), plain.policy.gain_schedule(steps) * factor, rtol=1e-5
+    )
+    scaled.save(tmp_path / "m.zip")
+    loaded = PPO.load(tmp_path / "m.zip", device="cpu")
+    assert loaded.policy.time_scaling == 0.3
+    np.testing.assert_allclose(
+        loaded.policy.gain_schedule(steps), scaled.policy.gain_schedule(steps), rtol=1e-6
+    )
+    assert "mlp_extractor.powers" not in scaled.policy.state_dict()  # derived, not saved
+    message = "time_scaling must be None or a number in \\[0, 10\\]"
+    for bad in (-0.1, 11.0, float("nan"), True, "0.3", [0.3]):
+        with pytest.raises(ValueError, match=message):
+            make_model("MinJerk/PointReach2D-v0", actor="gain", time_scaling=bad)
+    with pytest.raises(ValueError, match="time_scaling needs actor='gain'"):
+        make_model("MinJerk/PointReach2D-v0", actor="mlp", time_scaling=0.3)
 
 
 def test_report_reads_the_gains_of_the_shipped_gain_policies():
