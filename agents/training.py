@@ -889,7 +889,16 @@ def warm_start(policy, source: str | os.PathLike, action_scale: float | None = N
     folder = _source_folder(source)
     if not (folder / MODEL_FILE).is_file():
         raise FileNotFoundError(f"init_from {source}: no {MODEL_FILE} in {folder}")
-    theirs = PPO.load(folder / MODEL_FILE, device="cpu").policy.state_dict()
+    source_policy = PPO.load(folder / MODEL_FILE, device="cpu").policy
+    # the same weights make another law under another time-to-go factor: refuse, do not copy
+    theirs_scaling = getattr(source_policy, "time_scaling", None)
+    ours_scaling = getattr(policy, "time_scaling", None)
+    if theirs_scaling != ours_scaling:
+        raise ValueError(
+            f"init_from {source}: its policy has time_scaling={theirs_scaling}, this one "
+            f"{ours_scaling}; set the same time_scaling in policy_kwargs"
+        )
+    theirs = source_policy.state_dict()
     ours = policy.state_dict()
     copied = [
         name
