@@ -2,12 +2,16 @@
 
 A job is a pure function of its fields; its result is written atomically to
 ``<out>/jobs/<task>__<agent>__s<seed>__n<episodes>.json`` (trajectories beside it as ``.npz``,
-written first), so a rerun skips jobs whose JSON exists and a killed job leaves nothing.
+written first), so a rerun skips jobs whose JSON exists and a killed job leaves nothing. A
+``ppo`` job carries a digest of its policy files, and the JSON records the job: a result
+written for another job of the same name (a retrained policy) is redone, not reused.
 """
 
 from __future__ import annotations
 
+import hashlib
 import importlib
+import json
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
@@ -32,6 +36,7 @@ class Job:
     episodes: int
     model: str | None = None
     gym_packages: tuple[str, ...] = ()
+    model_digest: str | None = None  # of the policy files (``model_digest``), for ppo
 
     @property
     def stem(self) -> str:
@@ -62,6 +67,33 @@ def reference_model(env_id: str, root: Path | None = None) -> Path | None:
     return folder if (folder / "model.zip").exists() else None
 
 
+#: The files of a run folder that decide a policy's actions.
+POLICY_FILES = ("model.zip", "vecnormalize.pkl")
+
+
+def model_digest(folder: str | Path) -> str:
+    """SHA-256 (first 16 hex digits) of a policy folder's model and normalisation files."""
+    digest = hashlib.sha256()
+    for name in POLICY_FILES:
+        path = Path(folder) / name
+        if path.is_file():
+            digest.update(name.encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def is_current(job: Job, out_dir: str | Path) -> bool:
+    """Whether ``out_dir`` holds a result written by this very job (same fields, same policy)."""
+    path = job.result_path(Path(out_dir))
+    if not path.exists():
+        return False
+    try:
+        recorded = json.loads(path.read_text()).get("job")
+    except (OSError, ValueError):
+        return False
+    return recorded == json.loads(json.dumps(asdict(job)))
+
+
 def plan_jobs(
     env_ids: Sequence[str],
     episodes: int,
@@ -78,13 +110,13 @@ def plan_jobs(
         for name in agents_for(env_id):
             if agent_names is not None and name not in agent_names:
                 continue
-            model = None
+            model = digest = None
             if name == "ppo":
                 folder = reference_model(env_id)
                 if folder is None:
                     continue
-                model = str(folder)
-            jobs.append(Job(env_id, name, seed, episodes, model, tuple(gym_packages)))
+                model, digest = str(folder), model_digest(folder)
+            jobs.append(Job(env_id, name, seed, episodes, model, tuple(gym_packages), digest))
     return jobs
 
 
@@ -124,11 +156,12 @@ def run_jobs(
     submitit_options: dict[str, Any] | None = None,
     progress: bool = True,
 ) -> tuple[list[Job], list[Job]]:
-    """Run the jobs whose result is missing (all with ``force``); returns (ran, skipped)."""
+    """Run the jobs without a current result (``is_current``; all with ``force``); returns
+    (ran, skipped)."""
     if launcher not in LAUNCHERS:
         raise ValueError(f"launcher must be one of {list(LAUNCHERS)}, got {launcher!r}")
     out_dir = Path(out_dir)
-    todo = [job for job in jobs if force or not job.result_path(out_dir).exists()]
+    todo = [job for job in jobs if force or not is_current(job, out_dir)]
     skipped = [job for job in jobs if job not in todo]
     if not todo:
         return [], skipped

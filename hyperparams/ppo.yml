@@ -100,39 +100,59 @@ MinJerk/PointReach3D-v0:
   n_envs: 256
   batch_size: 8000
 
-# The target-jump task trains in the two stages of 2-D, from scratch (stage 1: 8M steps).
+# The target-jump task trains in two stages from scratch, with the gain actor's gains divided by
+# powers of the time to go (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff & Arbib's
+# re-planning law; agents/policies.py). Stage 1: 8M steps, training-only terminal weight 100;
+# stage 2: 3M steps at lin_1e-4 with a training-only terminal weight 3000 (the registered 1000's
+# own optimum reaches only 86% success on the held-out episodes; 2000 and 3000 reach 100%).
 # A warm start from the 2-D policy does not re-plan: the 2-D training meets only scaled copies
 # of one reach, so the gain policy's response to the state after a jump is not pinned down
 # (the rescaled gain 2-D policy alone: 40% error of A); training on the jumps meets them.
-# Seed 0 (100 held-out episodes): success 6%, error 1.25% of A, jerk cost 1.61x the feedback
-# agent's (stage 1: 2.6%). It under-corrects late jumps (8% of A off after jumps at 0.3-0.4 D):
-# its late position gains are 5-10x below the LQ optimum's (docs/training.md). Tried in stage 2
-# (2026-12-16, all worse, stopped): training-only terminal weight 10000; 256 copies with batch
-# 8000; training-only jump_window (0.1, 0.6). Tried with the first (MLP-actor) 2-D policy: the
-# rescaled policy fine-tuned at lin_5e-5 (6M steps): 19% error, success 0 (the shipped policy
-# before this one); the plain recipe (MlpPolicy, 12M steps): 58%; the MLP axis recipe from
-# scratch: 49% after 6.75M steps; warm-started at lin_5e-4: 130% within 2.75M steps; at
-# lin_2e-4 (8M steps): the return rose (-11400 -> -7500) while the error grew to 26%.
+# Seed 0 (100 held-out episodes): success 73%, error 0.95% of A, jerk cost 1.37x the feedback
+# agent's (stage 1: 1.9%, jerk 1.15x feedback). Its misses are the late jumps (0.3-0.4 D:
+# success 33%); its late position gains are still 4-14x below the LQ optimum's.
+# The gain actor without time_scaling (the policy shipped before, same two stages, registered
+# weight in stage 2): success 6%, 1.25%, jerk 1.61x feedback (stage 1: 2.6%); its late
+# position gains were 5-10x below the optimum's. time_scaling=0.3 blew up at lin_1e-3 (the
+# factor reaches 30 at the end: commands saturate after the first update) and at lin_3e-4
+# was at 8.5% error after 6M steps (stopped). A third stage from the shipped policy (lin_5e-5,
+# weight 3000) drifted to 1.4-2.1% within 1.75M steps (stopped).
+# Tried without time_scaling in stage 2 (2026-12-16, all worse, stopped): training-only
+# terminal weight 10000; 256 copies with batch 8000; training-only jump_window (0.1, 0.6).
+# Tried with the first (MLP-actor) 2-D policy: the rescaled policy fine-tuned at lin_5e-5 (6M
+# steps): 19% error, success 0; the plain recipe (MlpPolicy, 12M steps): 58%; the MLP axis
+# recipe from scratch: 49% after 6.75M steps; warm-started at lin_5e-4: 130% within 2.75M
+# steps; at lin_2e-4 (8M steps): the return rose (-11400 -> -7500) while the error grew to 26%.
 MinJerk/PointReach2D-TargetJump-v0:
   <<: *axes
+  policy_kwargs: &time_scaled_policy "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)"
   init_from: models/PointReach2D-TargetJump-v0-stage1
   critic_warmup: !!float 5e5
   n_timesteps: !!float 3e6
   learning_rate: lin_1e-4
+  train_env_kwargs:
+    terminal_weight: 3000.0
 
 PointReach2D-TargetJump-v0-stage1:
   <<: *default
   env_id: MinJerk/PointReach2D-TargetJump-v0
   policy: agents.policies.AxisSharedPolicy
-  policy_kwargs: *axes_policy
+  policy_kwargs: *time_scaled_policy
   n_timesteps: !!float 8e6
   train_env_kwargs:
     terminal_weight: 100.0
 
-# The perturbed task starts from the shipped 2-D policy too, its commands rescaled to the
-# larger action unit (action_scale 4 against 2: warm_start calls scale_actions), and
-# fine-tunes as 3-D. Seed 0 (100 held-out episodes): error 0.53% of A, success 80%, 577 s
-# (the rescaled gain 2-D policy alone: 0.58%, 83%).
+# The perturbed task trains as the target-jump task: two stages from scratch with the
+# time-scaled gain actor (stage 1: 8M steps, training-only weight 100; stage 2: 3M at lin_1e-4,
+# training-only weight 3000). Seed 0 (100 held-out episodes): error 0.27% of A, success 95%,
+# jerk cost 1.09x the feedback agent's (stage 1: 2.3%, 1.03x).
+# Before it (the policy shipped until 2026-12-16): the shipped gain 2-D policy (no time scaling),
+# its commands rescaled to the larger action unit (action_scale 4 against 2: warm_start calls
+# scale_actions), fine-tuned with 256 copies, batch 8000, lin_5e-5, 6M steps after 1M of critic
+# warm-up: 0.53%, success 80% (alone, rescaled: 0.58%, 83%); its misses were short reaches,
+# where the fixed 1 N push is a larger part of the movement. Tried on it (stopped, worse):
+# training-only weight 10000 (81-85% periodic through 4.75M steps); a fine-tune on short
+# reaches only (amplitude_range (0.05, 0.15)): 68% at lin_5e-5, 16% at lin_1e-4.
 # With the first (MLP-actor) 2-D policy: from scratch (seed 0) it learned slowly (15% error
 # after 4.75M steps, success 0); the rescaled 2-D policy alone got 0.94% error, success 52%;
 # fine-tuned at lin_1e-4 it drifted to 2.1%, 9% (2.25M), at lin_5e-5 with 64 copies (8000
@@ -140,12 +160,22 @@ PointReach2D-TargetJump-v0-stage1:
 # update, 4x fewer, less noisy updates) it kept 0.94%, 53%.
 MinJerk/PointReach2D-Perturbed-v0:
   <<: *axes
-  init_from: models/PointReach2D-v0
-  critic_warmup: !!float 1e6
-  n_timesteps: !!float 6e6
-  learning_rate: lin_5e-5
-  n_envs: 256
-  batch_size: 8000
+  policy_kwargs: *time_scaled_policy
+  init_from: models/PointReach2D-Perturbed-v0-stage1
+  critic_warmup: !!float 5e5
+  n_timesteps: !!float 3e6
+  learning_rate: lin_1e-4
+  train_env_kwargs:
+    terminal_weight: 3000.0
+
+PointReach2D-Perturbed-v0-stage1:
+  <<: *default
+  env_id: MinJerk/PointReach2D-Perturbed-v0
+  policy: agents.policies.AxisSharedPolicy
+  policy_kwargs: *time_scaled_policy
+  n_timesteps: !!float 8e6
+  train_env_kwargs:
+    terminal_weight: 100.0
 
 # The cost-order experiment ("why not minimum snap?"): the 1-D task with the action and the
 # scored cost moved to acceleration (n = 2) or snap (n = 4); same recipe as the jerk task.

@@ -212,6 +212,33 @@ def test_submitit_launcher_runs_the_same_jobs_locally(tmp_path):
         assert a["episodes"] == b["episodes"]
 
 
+def test_a_result_of_another_job_or_policy_is_redone(tmp_path):
+    from dataclasses import replace
+
+    from agents.benchmark import is_current, model_digest
+
+    jobs = plan_jobs(["MinJerk/PointReach1D-v0"], 2, 0, ["feedback"])
+    ran, _ = run_jobs(jobs, tmp_path, workers=1, progress=False)
+    assert ran == jobs and is_current(jobs[0], tmp_path)
+    assert run_jobs(jobs, tmp_path, workers=1, progress=False) == ([], jobs)
+    # the same file name, written for another policy: stale, so it runs again
+    other = [replace(jobs[0], model_digest="0123456789abcdef")]
+    assert other[0].stem == jobs[0].stem and not is_current(other[0], tmp_path)
+    ran, skipped = run_jobs(other, tmp_path, workers=1, progress=False)
+    assert ran == other and not skipped and is_current(other[0], tmp_path)
+    jobs[0].result_path(tmp_path).write_text("{not json")
+    assert not is_current(other[0], tmp_path)
+    # the digest follows the policy files
+    (tmp_path / "model.zip").write_bytes(b"weights")
+    first = model_digest(tmp_path)
+    (tmp_path / "vecnormalize.pkl").write_bytes(b"statistics")
+    second = model_digest(tmp_path)
+    (tmp_path / "model.zip").write_bytes(b"retrained")
+    assert len({first, second, model_digest(tmp_path)}) == 3 and len(first) == 16
+    ppo = plan_jobs(["MinJerk/PointReach1D-v0"], 2, 0, ["ppo"])
+    assert ppo[0].model_digest == model_digest(ppo[0].model)
+
+
 def test_jobs_are_named_by_their_fields():
     job = Job("MinJerk/PointReach2D-v0", "feedback", 3, 10)
     assert job.stem == "PointReach2D-v0__feedback__s3__n10"

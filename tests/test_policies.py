@@ -216,12 +216,17 @@ def test_gain_actor_can_represent_the_optimal_law():
     clock = th.as_tensor(clock, dtype=th.float32)
     actor = model.policy.mlp_extractor.actor
     optimizer = th.optim.Adam(actor.parameters(), lr=3e-3)
+    # a linear decay to 0 converges the regression (mean squared error ~2e-5); at a constant
+    # rate the last iterate, and so the movement, depends on the thread count (1.07 J* on 1)
+    iterations = 8000
+    decay = th.optim.lr_scheduler.LambdaLR(optimizer, lambda i: 1.0 - i / iterations)
     th.manual_seed(0)
-    for _ in range(4000):
+    for _ in range(iterations):
         optimizer.zero_grad()
         loss = ((actor(clock) - target) ** 2).mean()
         loss.backward()
         optimizer.step()
+        decay.step()
 
     def movement(agent):
         env = gym.make("MinJerk/PointReach1D-v0")

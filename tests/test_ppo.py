@@ -314,13 +314,13 @@ def test_every_task_has_a_shipped_reference_policy():
 #: Shipped policies known to miss the endpoint-error bar (median on the 100 benchmark
 #: episodes, see docs/training.md); strict, so a retrained policy that passes is noticed.
 SHORT_OF_THE_BAR = {
-    "PointReach2D-TargetJump-v0": "median endpoint error 1.25% of A (two stages, 11M steps)",
     "PointReach1D-v0-order4": "median endpoint error 72% of A after 12M steps",
     # Training stages: trained with terminal_weight 100, whose optimum stops about 1% short;
     # the shipped policy of the task starts from them.
     "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.3% of A",
     "PointReach2D-v0-stage1": "stage 1 (terminal_weight 100): 1.6% of A",
-    "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 100): 2.6% of A",
+    "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 100): 1.9% of A",
+    "PointReach2D-Perturbed-v0-stage1": "stage 1 (terminal_weight 100): 2.3% of A",
     "ArmReach-TargetJump-v0": "median endpoint error 33 mm after 5M steps",
     "ArmReach-Perturbed-v0": "median endpoint error 9.1 mm after 5M steps",
 }
