@@ -91,9 +91,11 @@ def _check_time_features(value: int) -> int:
     return int(value)
 
 
-def _check_time_scaling(value: float | None) -> float | None:
+def _check_time_scaling(value: float | None, actor: str) -> float | None:
     if value is None:
         return None
+    if actor != "gain":
+        raise ValueError(f"time_scaling needs actor='gain', got actor={actor!r}")
     try:  # numbers only: True and "0.1" are refused
         number = float("nan") if isinstance(value, (bool, str)) else float(value)
     except (TypeError, ValueError):
@@ -133,10 +135,8 @@ class AxisSharedExtractor(nn.Module):
         self.outputs = 2 if state_dependent_std else 1
         self.actor_kind = _check_actor(actor)
         self.time_features = _check_time_features(time_features)
-        self.time_scaling = _check_time_scaling(time_scaling)
-        if self.time_scaling is not None and self.actor_kind != "gain":
-            raise ValueError(f"time_scaling needs actor='gain', got actor={actor!r}")
-        # tau = 0 at the last step only when c = 0 and the step is 0: keep the factor finite
+        self.time_scaling = _check_time_scaling(time_scaling, self.actor_kind)
+        # observations have tau >= h > 0; the floor only guards c = 0 with a hand-made tau = 0
         self.tau_floor = 1e-3
         # the power n - k of the time-to-go factor of derivative k
         powers = th.arange(self.order, 0, -1, dtype=th.float32)
@@ -239,9 +239,7 @@ class AxisSharedPolicy(ActorCriticPolicy):
         kwargs.setdefault("activation_fn", nn.Tanh)
         self.actor_kind = _check_actor(actor)
         self.time_features = _check_time_features(time_features)
-        self.time_scaling = _check_time_scaling(time_scaling)
-        if self.time_scaling is not None and self.actor_kind != "gain":
-            raise ValueError(f"time_scaling needs actor='gain', got actor={actor!r}")
+        self.time_scaling = _check_time_scaling(time_scaling, self.actor_kind)
         self.state_dependent_std = bool(state_dependent_std)
         self.log_std_min = _check_log_std_min(log_std_min)
         super().__init__(*args, **kwargs)
