@@ -22,8 +22,8 @@ it shrinks: Hoff & Arbib's minimum-jerk law is ``-(60 e / tau^3 + 36 e' / tau^2 
 and the LQ optimum of the reward times ``tau^(n-k)`` is about (56, 34, 9) early in the movement,
 falling smoothly towards 0 at the end, where the finite terminal weight and the last steps take
 over (``lq_solution``). Without the scaling the MLP must output gains that grow 10-100-fold
-over the movement; with it, slowly varying numbers of order 1. The offset c keeps the factor
-finite at the last step (tau = h).
+over the movement; with it, slowly varying numbers of order 1. The offset c bounds the factor
+at the last step (tau = h) by ``(h + c)^-n``.
 
 With ``time_features=F`` every network also sees ``sin(pi f tau)`` and ``cos(pi f tau)`` for
 f = 1..F (a Fourier encoding of the clock, as the positional encodings of sequence models):
