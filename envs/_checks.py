@@ -53,6 +53,15 @@ def positive(name: str, value) -> float:
     return float(value)
 
 
+def probability(name: str, value) -> float:
+    """A finite real scalar in [0, 1]."""
+    if isinstance(value, bool) or not isinstance(value, Real) or not np.isfinite(value):
+        raise ValueError(f"{name} must be a real number in [0, 1], got {value!r}")
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"{name} must be in [0, 1], got {value!r}")
+    return float(value)
+
+
 def integer(name: str, value, minimum: int, maximum: int | None = None) -> int:
     """An integer in ``[minimum, maximum]`` (no upper limit when ``maximum`` is None)."""
     allowed = f">= {minimum}" if maximum is None else f"in {minimum}..{maximum}"

@@ -67,6 +67,7 @@ class PointReachConfig:
     target_jump: bool = False
     jump_window: tuple[float, float] = (0.1, 0.4)
     jump_angle_range_deg: tuple[float, float] = (30.0, 90.0)
+    jump_probability: float = 1.0
     perturbation: bool = False
     perturbation_force: float = 1.0
     perturbation_window: tuple[float, float] = (0.1, 0.5)
@@ -94,6 +95,7 @@ class PointReachConfig:
                 raise ValueError("target_jump needs dim 2 or 3 (the target jumps sideways)")
             _checks.interval("jump_window", self.jump_window, 0.0, 1.0)
             _checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
+            _checks.probability("jump_probability", self.jump_probability)
         if self.perturbation:
             if self.cost_order != 3:
                 raise ValueError("perturbation needs cost_order 3 (a force pulse has finite jerk)")
@@ -205,7 +207,8 @@ def episode_metrics(
     )
     result["clipped_actions"] = np.asarray(clipped, dtype=np.float64)
     if config.target_jump:
-        result["jump_time"] = jump_step * h
+        # NaN for an episode whose target stays put (jump_probability < 1)
+        result["jump_time"] = np.where(jump_step >= 0, jump_step * h, np.nan)
     if config.perturbation:
         result["perturbation_time"] = pulse_step * h
     return result
@@ -378,9 +381,10 @@ class PointReachBatch:
         self.clipped[index] = 0
         if cfg.target_jump:
             wlo, whi = cfg.jump_window
-            self.jump_step[index] = np.maximum(
-                1, np.round((wlo + (whi - wlo) * u[:, 7]) * steps)
-            ).astype(np.int64)
+            jump_step = np.maximum(1, np.round((wlo + (whi - wlo) * u[:, 7]) * steps))
+            # u[:, 11] < 1 always, so the default probability 1 changes no episode of the suite
+            jumps = u[:, 11] < cfg.jump_probability
+            self.jump_step[index] = np.where(jumps, jump_step, -1).astype(np.int64)
             alo, ahi = np.deg2rad(cfg.jump_angle_range_deg)
             angle = (alo + (ahi - alo) * u[:, 8]) * np.where(u[:, 9] < 0.5, -1.0, 1.0)
             reach = target - start
@@ -661,6 +665,9 @@ class PointReachEnv(gym.Env):
       of D) the target jumps to the start-target vector rotated by an angle drawn from
       ``jump_angle_range_deg=(30.0, 90.0)`` (either sign); ``info["target_jumped"]`` is True
       on that step and ``info["metrics"]["jump_time"]`` (s) says when. Needs dim >= 2.
+      ``jump_probability=1.0``: the fraction of episodes whose target jumps; the others are
+      catch trials, as in double-step experiments (``jump_time`` is NaN there), so a policy
+      cannot bank on the jump.
     - ``perturbation=False``: a trapezoidal force pulse of ``perturbation_force=1.0`` N on the
       1 kg point in a uniformly drawn direction, ramping up over ``perturbation_ramp=0.02`` s,
       holding ``perturbation_hold=0.03`` s and ramping down, starting at a step drawn in
@@ -689,6 +696,7 @@ class PointReachEnv(gym.Env):
         target_jump: bool = False,
         jump_window: tuple[float, float] = (0.1, 0.4),
         jump_angle_range_deg: tuple[float, float] = (30.0, 90.0),
+        jump_probability: float = 1.0,
         perturbation: bool = False,
         perturbation_force: float = 1.0,
         perturbation_window: tuple[float, float] = (0.1, 0.5),
@@ -713,6 +721,7 @@ class PointReachEnv(gym.Env):
             target_jump=bool(target_jump),
             jump_window=tuple(jump_window),
             jump_angle_range_deg=tuple(jump_angle_range_deg),
+            jump_probability=jump_probability,
             perturbation=bool(perturbation),
             perturbation_force=perturbation_force,
             perturbation_window=tuple(perturbation_window),
@@ -804,7 +813,7 @@ class PointReachEnv(gym.Env):
         if self._jump_step == k:
             self._target = target = self._jump_target
             info["target_jumped"] = True
-        elif self._jump_step >= 0:
+        elif self.config.target_jump:
             info["target_jumped"] = False
         squared_input = math.hypot(*jerk) ** 2
         step_cost = squared_input * h

@@ -155,6 +155,39 @@ def test_target_jump_is_reported_in_info():
     assert window[0] - 0.01 <= info["metrics"]["jump_time"] <= window[1] + 0.01
 
 
+def run_jump_episodes(episodes, **kwargs):
+    """(jump step or None, metrics jump_time) of each seeded episode of the target-jump task."""
+    env = gym.make("MinJerk/PointReach2D-TargetJump-v0", **kwargs)
+    out = []
+    for seed in range(episodes):
+        env.reset(seed=seed)
+        done, k, jumped_at = False, 0, None
+        while not done:
+            _, _, done, _, info = env.step(np.zeros(2))
+            k += 1
+            assert "target_jumped" in info
+            if info["target_jumped"]:
+                assert jumped_at is None
+                jumped_at = k
+        out.append((jumped_at, info["metrics"]["jump_time"]))
+    return out
+
+
+def test_jump_probability_makes_catch_trials_and_leaves_the_jumps_as_they_were():
+    episodes = 200
+    always = run_jump_episodes(episodes)
+    half = run_jump_episodes(episodes, jump_probability=0.5)
+    assert all(step is not None for step, _ in always)
+    caught = [step is None for step, _ in half]
+    assert 0.4 < np.mean(caught) < 0.6  # binomial(200, 0.5): 4.2 standard deviations
+    for (step, time), (half_step, half_time) in zip(always, half):
+        if half_step is None:
+            assert np.isnan(half_time)
+        else:  # the episodes that still jump, jump as they did
+            assert (half_step, half_time) == (step, time)
+    assert all(step is None for step, _ in run_jump_episodes(20, jump_probability=0.0))
+
+
 def test_episode_ends_at_the_duration():
     env = gym.make("MinJerk/PointReach3D-v0")
     env.reset(seed=0, options={"duration": 0.3})
@@ -194,6 +227,9 @@ def test_the_discrete_bound_on_the_seed_example_by_hand():
         ({"control_step": 0.0}, "control_step must be > 0"),
         ({"action_scale": -2.0}, "action_scale must be > 0"),
         ({"dim": 1, "target_jump": True}, "target_jump needs dim 2 or 3"),
+        ({"target_jump": True, "jump_probability": 1.5}, r"jump_probability must be in \[0, 1\]"),
+        ({"target_jump": True, "jump_probability": float("nan")}, "jump_probability must be"),
+        ({"target_jump": True, "jump_probability": True}, "jump_probability must be a real"),
         ({"cost_order": 4, "perturbation": True}, "perturbation needs cost_order 3"),
         ({"render_mode": "human"}, "render_mode must be None"),
     ],

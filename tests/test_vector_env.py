@@ -13,19 +13,27 @@ from agents.vec_env import make_sb3_vec_env
 COPIES = 4
 
 
-def singles_and_vector(env_id, seed, mode=AutoresetMode.NEXT_STEP):
+def singles_and_vector(env_id, seed, mode=AutoresetMode.NEXT_STEP, **kwargs):
     vector = gym.make_vec(
-        env_id, num_envs=COPIES, vectorization_mode="vector_entry_point", autoreset_mode=mode
+        env_id,
+        num_envs=COPIES,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=mode,
+        **kwargs,
     )
-    singles = [gym.make(env_id) for _ in range(COPIES)]
+    singles = [gym.make(env_id, **kwargs) for _ in range(COPIES)]
     vector_obs, _ = vector.reset(seed=seed)
     single_obs = [env.reset(seed=seed + i)[0] for i, env in enumerate(singles)]
     return vector, singles, vector_obs, np.stack(single_obs)
 
 
-@pytest.mark.parametrize("env_id", envs.POINT_ENV_IDS)
-def test_vector_and_single_env_agree_step_by_step(env_id):
-    vector, singles, vector_obs, single_obs = singles_and_vector(env_id, 10)
+@pytest.mark.parametrize(
+    "env_id,kwargs",
+    [(env_id, {}) for env_id in envs.POINT_ENV_IDS]
+    + [("MinJerk/PointReach2D-TargetJump-v0", {"jump_probability": 0.5})],
+)
+def test_vector_and_single_env_agree_step_by_step(env_id, kwargs):
+    vector, singles, vector_obs, single_obs = singles_and_vector(env_id, 10, **kwargs)
     np.testing.assert_array_equal(vector_obs, single_obs)
     rng = np.random.default_rng(0)
     ended = [False] * COPIES
@@ -45,6 +53,10 @@ def test_vector_and_single_env_agree_step_by_step(env_id):
                     for key in ("jerk_cost", "endpoint_error", "jerk_ratio", "sparc", "return"):
                         assert infos["metrics"][key][i] == pytest.approx(
                             info["metrics"][key], rel=1e-9, abs=1e-12
+                        )
+                    if "jump_time" in info["metrics"]:
+                        assert infos["metrics"]["jump_time"][i] == pytest.approx(
+                            info["metrics"]["jump_time"], nan_ok=True
                         )
             np.testing.assert_allclose(obs[i], expected[0], rtol=1e-6, atol=1e-6)
             # Same arithmetic up to the order of floating-point operations.
