@@ -319,7 +319,7 @@ SHORT_OF_THE_BAR = {
     # the shipped policy of the task starts from them.
     "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.3% of A",
     "PointReach2D-v0-stage1": "stage 1 (terminal_weight 100): 1.6% of A",
-    "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 100): 1.9% of A",
+    "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 300): 2.1% of A",
     "PointReach2D-Perturbed-v0-stage1": "stage 1 (terminal_weight 100): 2.3% of A",
     "ArmReach-TargetJump-v0": "median endpoint error 33 mm after 5M steps",
     "ArmReach-Perturbed-v0": "median endpoint error 9.1 mm after 5M steps",

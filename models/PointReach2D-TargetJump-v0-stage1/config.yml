@@ -22,7 +22,7 @@ hyperparams:
     state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)
   env_id: MinJerk/PointReach2D-TargetJump-v0
   train_env_kwargs:
-    terminal_weight: 100.0
+    terminal_weight: 300.0
 run:
   eval_freq: 250000
   eval_episodes: 100

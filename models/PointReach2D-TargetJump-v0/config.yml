@@ -13,7 +13,7 @@ hyperparams:
   n_epochs: 10
   gamma: 1.0
   gae_lambda: 0.98
-  learning_rate: lin_1e-4
+  learning_rate: lin_3e-4
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
