@@ -103,13 +103,14 @@ MinJerk/PointReach3D-v0:
 # The target-jump task trains in two stages from scratch, with the gain actor's gains divided by
 # powers of the time to go (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff & Arbib's
 # re-planning law; agents/policies.py). Stage 1: 8M steps, training-only terminal weight 300;
-# stage 2: 3M steps at lin_3e-4 with a training-only terminal weight 3000 (the registered 1000's
-# own optimum reaches only 86% success on the held-out episodes; 2000 and 3000 reach 100%).
-# Seed 0 (100 held-out episodes, 2026-12-16, second session): success 91%, error 0.21% of A,
-# jerk cost 2.14x the feedback agent's (stage 1: 2.1%, 1.63x). Its misses are the last two
-# jump steps (19 and 20 of 50: 1.1% and 3.6% of A off). Stage 2 from the same stage 1 at
-# lin_1e-4: 88%, 0.71%, 1.70x (weight 10000: 88%, 0.73%, 1.70x); training-only jump_window
-# (0.1, 0.5): 47%; training-only jump_probability 0.5 at lin_3e-4: 70%, 0.80%, 1.74x.
+# stage 2: 3M steps at lin_3e-4 with a training-only terminal weight 10000 (the registered
+# 1000's own optimum reaches only 86% success on the held-out episodes; 2000 and 3000 reach 100%).
+# Seed 0 (100 held-out episodes, 2026-12-16, second session): success 95%, error 0.17% of A,
+# jerk cost 2.04x the feedback agent's (stage 1: 2.1%, 1.63x). Its misses are the five jumps
+# at the last step of the window (step 20 of 50: 3.3-3.6% of A off). Stage 2 from the same
+# stage 1: weight 3000: 91%, 0.21%, 2.14x; at lin_1e-4: 88%, 0.71%, 1.70x (weight 10000: 88%,
+# 0.73%, 1.70x); at lin_5e-4: 72%, 0.61%, 2.00x; training-only jump_window (0.1, 0.5): 47%;
+# training-only jump_probability 0.5 (weight 3000, lin_3e-4): 70%, 0.80%, 1.74x.
 # Before it (the policy shipped until then): stage 1 at weight 100, stage 2 at lin_1e-4:
 # success 73%, error 0.95% of A, jerk cost 1.37x the feedback agent's (stage 1: 1.9%, 1.15x);
 # its misses were the late jumps (0.3-0.4 D: success 33%), its late position gains 4-14x below
@@ -137,7 +138,7 @@ MinJerk/PointReach2D-TargetJump-v0: &variant
   n_timesteps: !!float 3e6
   learning_rate: lin_3e-4
   train_env_kwargs:
-    terminal_weight: 3000.0
+    terminal_weight: 10000.0
 
 PointReach2D-TargetJump-v0-stage1: &variant_stage1
   <<: *default
@@ -148,9 +149,9 @@ PointReach2D-TargetJump-v0-stage1: &variant_stage1
   train_env_kwargs:
     terminal_weight: 300.0
 
-# The perturbed task trains as the target-jump task did before its stage 1 weight went to 300 and
-# its stage 2 rate to lin_3e-4 (its blocks merge the target-jump ones, *variant and
-# *variant_stage1, and set those two back): two stages from scratch with the time-scaled gain
+# The perturbed task trains as the target-jump task did before its stage 1 weight went to 300,
+# its stage 2 rate to lin_3e-4 and its stage 2 weight to 10000 (its blocks merge the
+# target-jump ones, *variant and *variant_stage1, and set those three back): two stages from scratch with the time-scaled gain
 # actor (stage 1: 8M steps, training-only weight 100; stage 2: 3M at lin_1e-4, training-only
 # weight 3000). Seed 0 (100 held-out episodes): error 0.27% of A, success 95%,
 # jerk cost 1.09x the feedback agent's (stage 1: 2.3%, 1.03x).
@@ -170,6 +171,8 @@ MinJerk/PointReach2D-Perturbed-v0:
   <<: *variant
   init_from: models/PointReach2D-Perturbed-v0-stage1
   learning_rate: lin_1e-4
+  train_env_kwargs:
+    terminal_weight: 3000.0
 
 PointReach2D-Perturbed-v0-stage1:
   <<: *variant_stage1

@@ -23,7 +23,7 @@ hyperparams:
   init_from: models/PointReach2D-TargetJump-v0-stage1
   critic_warmup: 500000.0
   train_env_kwargs:
-    terminal_weight: 3000.0
+    terminal_weight: 10000.0
   env_id: MinJerk/PointReach2D-TargetJump-v0
 run:
   eval_freq: 250000
