@@ -130,7 +130,7 @@ MinJerk/PointReach3D-v0:
 # steps): 19% error, success 0; the plain recipe (MlpPolicy, 12M steps): 58%; the MLP axis
 # recipe from scratch: 49% after 6.75M steps; warm-started at lin_5e-4: 130% within 2.75M
 # steps; at lin_2e-4 (8M steps): the return rose (-11400 -> -7500) while the error grew to 26%.
-MinJerk/PointReach2D-TargetJump-v0: &variant
+MinJerk/PointReach2D-TargetJump-v0:
   <<: *axes
   policy_kwargs: &time_scaled_policy "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)"
   init_from: models/PointReach2D-TargetJump-v0-stage1
@@ -140,7 +140,7 @@ MinJerk/PointReach2D-TargetJump-v0: &variant
   train_env_kwargs:
     terminal_weight: 10000.0
 
-PointReach2D-TargetJump-v0-stage1: &variant_stage1
+PointReach2D-TargetJump-v0-stage1:
   <<: *default
   env_id: MinJerk/PointReach2D-TargetJump-v0
   policy: agents.policies.AxisSharedPolicy
@@ -150,10 +150,9 @@ PointReach2D-TargetJump-v0-stage1: &variant_stage1
     terminal_weight: 300.0
 
 # The perturbed task trains as the target-jump task did before its stage 1 weight went to 300,
-# its stage 2 rate to lin_3e-4 and its stage 2 weight to 10000 (its blocks merge the
-# target-jump ones, *variant and *variant_stage1, and set those three back): two stages from scratch with the time-scaled gain
-# actor (stage 1: 8M steps, training-only weight 100; stage 2: 3M at lin_1e-4, training-only
-# weight 3000). Seed 0 (100 held-out episodes): error 0.27% of A, success 95%,
+# its stage 2 rate to lin_3e-4 and its stage 2 weight to 10000: two stages from scratch with
+# the time-scaled gain actor (stage 1: 8M steps, training-only weight 100; stage 2: 3M at
+# lin_1e-4 after 500k of critic warm-up, training-only weight 3000). Seed 0 (100 held-out episodes): error 0.27% of A, success 95%,
 # jerk cost 1.09x the feedback agent's (stage 1: 2.3%, 1.03x).
 # Before it (the policy shipped until 2026-12-16): the shipped gain 2-D policy (no time scaling),
 # its commands rescaled to the larger action unit (action_scale 4 against 2: warm_start calls
@@ -168,15 +167,21 @@ PointReach2D-TargetJump-v0-stage1: &variant_stage1
 # steps per update) to 1.24%, 28% (6M); with 256 copies and batch 8000 (32000 steps per
 # update, 4x fewer, less noisy updates) it kept 0.94%, 53%.
 MinJerk/PointReach2D-Perturbed-v0:
-  <<: *variant
+  <<: *axes
+  policy_kwargs: *time_scaled_policy
   init_from: models/PointReach2D-Perturbed-v0-stage1
+  critic_warmup: !!float 5e5
+  n_timesteps: !!float 3e6
   learning_rate: lin_1e-4
   train_env_kwargs:
     terminal_weight: 3000.0
 
 PointReach2D-Perturbed-v0-stage1:
-  <<: *variant_stage1
+  <<: *default
   env_id: MinJerk/PointReach2D-Perturbed-v0
+  policy: agents.policies.AxisSharedPolicy
+  policy_kwargs: *time_scaled_policy
+  n_timesteps: !!float 8e6
   train_env_kwargs:
     terminal_weight: 100.0
 
