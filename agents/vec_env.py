@@ -35,10 +35,39 @@ class _MetricsRow(Mapping):
         return len(self._metrics)
 
 
+class _StepRow(Mapping):
+    """Copy ``i``'s view of a step's per-copy info arrays (Python scalars, read on access).
+
+    SB3 reads only ``episode``/``is_success`` of a running copy's info, so building a dict of
+    every reward term for every copy at every step (a third of the adapter's time) is
+    deferred until a key is read; ``dict(row)`` gives the plain dict.
+    """
+
+    __slots__ = ("_infos", "_keys", "_i")
+
+    def __init__(self, infos: Mapping, keys: Sequence[str], i: int):
+        self._infos, self._keys, self._i = infos, keys, i
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in self._keys:
+            raise KeyError(key)
+        return self._infos[key][self._i].item()
+
+    def __iter__(self):
+        return iter(self._keys)
+
+    def __len__(self) -> int:
+        return len(self._keys)
+
+    def __repr__(self) -> str:
+        return repr(dict(self))
+
+
 class SB3VecEnv(VecEnv):
     """An SB3 ``VecEnv`` over a Gymnasium vector env with ``AutoresetMode.SAME_STEP``.
 
-    ``infos[i]`` holds the step's reward terms of copy i; at an episode end also
+    ``infos[i]`` holds the step's reward terms of copy i (a read-only mapping whose values
+    are read from the step's arrays on access); at an episode end it is a dict with also
     ``terminal_observation``, ``TimeLimit.truncated``, ``metrics`` (the episode metrics,
     evaluated when read) and ``episode`` (``r``: return, ``l``: length), as SB3's Monitor
     would write it, so ``ep_rew_mean`` is logged without a VecMonitor.
@@ -82,11 +111,11 @@ class SB3VecEnv(VecEnv):
             and key != "final_obs"
             and value.shape[:1] == (self.num_envs,)
         ]
-        out: list[dict[str, Any]] = [
-            {key: infos[key][i].item() for key in per_copy_keys} for i in range(self.num_envs)
+        out: list[Mapping[str, Any]] = [
+            _StepRow(infos, per_copy_keys, i) for i in range(self.num_envs)
         ]
         for i in np.flatnonzero(dones):
-            info = out[i]
+            info = out[i] = dict(out[i])
             info["terminal_observation"] = infos["final_obs"][i]
             info["TimeLimit.truncated"] = bool(truncations[i] and not terminations[i])
             if "metrics" in infos:

@@ -101,6 +101,43 @@ def test_sb3_adapter_reproduces_the_single_env_and_trains():
     assert model.num_timesteps >= 256
 
 
+def test_sb3_adapter_infos_hold_each_copys_terms_and_keep_them():
+    venv = make_sb3_vec_env("MinJerk/PointReach2D-TargetJump-v0", num_envs=3, seed=4)
+    vector = gym.make_vec(
+        "MinJerk/PointReach2D-TargetJump-v0",
+        num_envs=3,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=AutoresetMode.SAME_STEP,
+    )
+    venv.reset()
+    vector.reset(seed=[4, 5, 6])
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(50, 3, 2))
+    keys = {
+        "reward_jerk",
+        "reward_terminal",
+        "reward_progress",
+        "jerk_cost",
+        "clipped_actions",
+        "target_jumped",
+    }
+    kept = []
+    for t in range(50):
+        _, _, dones, infos = venv.step(actions[t])
+        _, _, _, _, expected = vector.step(actions[t])
+        for i in range(3):
+            assert set(infos[i]) >= keys
+            for key in keys:
+                assert infos[i][key] == expected[key][i].item()
+            assert "episode" not in infos[i] or dones[i]
+            assert infos[i].get("is_success") is None
+        kept.append((infos, {key: expected[key].copy() for key in keys}))
+    assert dones.all() and isinstance(infos[0], dict) and "episode" in infos[0]
+    # infos of earlier steps still hold their own step's values
+    for infos, expected in kept:
+        for i in range(3):
+            assert dict(infos[i])["reward_jerk"] == expected["reward_jerk"][i]
+
+
 def test_same_step_mode_gives_final_info_and_numpy_seeds_work():
     vector = gym.make_vec(
         "MinJerk/PointReach1D-v0",
