@@ -23,52 +23,49 @@ default: &default
   # (registered): endpoint error 0.02% of A, jerk_ratio 1.21; 300: 0.03%, 1.38; 100: 2%, 1.01.
 
 # The point-mass recipe has two stages. With the registered terminal weight 1000 the objective
-# is ill-conditioned: every episode starts at rest at the same normalised error, so a policy is
-# in effect one command sequence, and the terminal term's curvature is ~1000x that of the jerk
-# cost along the commands that leave the end state alone; PPO's noisy gradients then shape
+# is ill-conditioned: every episode starts at rest at the same normalised error, so a 1-D policy
+# is in effect one command sequence, and the terminal term's curvature is ~1000x that of the
+# jerk cost along the commands that leave the end state alone; PPO's noisy gradients then shape
 # the movement only slowly (12M steps of the default: jerk_ratio 1.21). Stage 1 trains with a
 # training-only terminal weight 100, whose optimum is nearly the same movement stopping about
-# 1% short (1/(1 + 100) of A); stage 2 starts from it on the registered reward at a small learning
-# rate, which closes the endpoint error in the stiff directions without reshaping the movement.
-# 1-D, seed 0, 100 held-out episodes: stage 1 (12M steps): jerk_ratio 1.02, error 1.3% of A;
-# stage 2 (3M): 1.05, 0.09%, success 100%. With an 8M-step stage 1 (1.12, 1.7%): 1.16, 0.26%;
-# its stage 2 with 256 copies, batch 8000, lin_5e-5, 4M: 1.16, 0.25% (not better).
+# 1% short (1/(1 + 100) of A); stage 2 starts from it on the registered reward at a small
+# learning rate, which closes the endpoint error in the stiff directions without reshaping the
+# movement.
+# 1-D, 2-D and 3-D share one policy and one recipe (since 2026-12-16, third session): one
+# network shared by the coordinate axes (agents/policies.py; the dynamics and the reward are
+# the same on every axis, so the optimal law is one scalar law per axis), whose actor is a
+# time-varying linear feedback law (actor='gain': command = sum_k g_k(clock) e^(k) per axis, the
+# gains an MLP of the clock with 16 Fourier features: the form of the LQ optimum) with the gains
+# divided by powers of the time to go (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff
+# & Arbib's re-planning law), and a state-dependent exploration noise (a learned per-axis offset
+# to log_std; with SB3's state-independent noise PPO shrinks the noise everywhere to protect the
+# terminal term, sigma ~ 0.003, and then learns slowly). Stage 1: 6M steps at lin_1e-3; stage 2:
+# 500k steps of critic warm-up, then 3M at lin_1e-4 in all. 9M steps where the recipe before it
+# took 15M.
+# Seed 0, 100 held-out episodes: 2-D stage 1 1.016 J*, 2.3% of A; stage 2 1.074, 0.20%,
+# success 100%. 1-D seed 2 (the seed the MLP recipe missed): stage 1 1.041, 1.9%; stage 2
+# 1.077, 0.18%, success 100%. A shorter recipe (4M + 2.5M): stage 1 1.082 (2-D) and 1.098
+# (1-D seed 2); stage 2 was at 1.114 and 1.137 after 1.5-1.75M steps (stopped).
+# Before it: 1-D used SB3's MlpPolicy (12M + 3M steps; seed 0 1.051, 0.09%; seed 2 1.414,
+# 2.4%, success 46%: its stage 1 had not converged, 5.3% of A at 1.36 J*); 2-D the gain actor
+# without the time scaling (12M + 3M; 1.0998, 0.018%, success 100%). The plain MlpPolicy learned
+# 2-D about three times slower than 1-D (18M steps left 2-D at 6% error and 3-D at 27%); the MLP
+# actor in two stages (8M + 3M): 1.14, 1.9%, success 29%; the gain actor without the Fourier
+# features, one stage, 12M: 2.95 (the learned gains are nearly constant in time).
 PointReach1D-v0-stage1:
   <<: *default
   env_id: MinJerk/PointReach1D-v0
+  policy: agents.policies.AxisSharedPolicy
+  policy_kwargs: &axes_policy "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)"
+  n_timesteps: !!float 6e6
   train_env_kwargs:
     terminal_weight: 100.0
 
-MinJerk/PointReach1D-v0:
-  <<: *default
-  init_from: models/PointReach1D-v0-stage1
-  critic_warmup: !!float 5e5
-  n_timesteps: !!float 3e6
-  learning_rate: lin_1e-4
-
-# 2-D and 3-D: one policy shared by the coordinate axes (agents/policies.py). The dynamics and
-# the reward are the same on every axis, so the optimal law is one scalar law per axis; a plain
-# MlpPolicy learned about three times slower than in 1-D (18M steps left 2-D at 6% error and
-# 3-D at 27%, seed 0).
-# The exploration noise is state-dependent (a learned per-axis offset to log_std): with
-# SB3's state-independent noise, PPO shrinks the noise everywhere to protect the terminal term
-# (sigma ~ 0.003) and then learns slowly; 2-D, seed 0: 21% error after 3M steps with it, 1.4%
-# with the state-dependent noise.
-# The actor is a time-varying linear feedback law (actor='gain': command = sum_k g_k(clock)
-# e^(k) per axis, the gains an MLP of the clock with 16 Fourier features), the form of the LQ
-# optimum. In 2-D every axis starts at its own fraction of the amplitude, so the law must hold
-# over a range of states, and linearity gives that for free. Trained in the two stages of 1-D.
-# Seed 0, 100 held-out episodes: stage 1 (12M steps): jerk_ratio 1.053, error 1.6% of A;
-# stage 2 (3M): 1.0998, 0.018%, success 100%. Tried: the MLP actor (12M steps, one stage, the first shipped
-# policy): 1.74, 0.26%, success 95%; the MLP actor in two stages (8M + 3M): 1.14, 1.9%,
-# success 29% (stage 2 does not close the error; at lin_3e-4 it grew to 2.8%); the gain actor
-# with an 8M-step stage 1: 1.18, 0.12%, success 100%; the gain actor without the Fourier
-# features, one stage, 12M: 2.95 (the learned gains are nearly constant in time).
-MinJerk/PointReach2D-v0: &axes
+MinJerk/PointReach1D-v0: &axes
   <<: *default
   policy: agents.policies.AxisSharedPolicy
-  policy_kwargs: &axes_policy "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16)"
-  init_from: models/PointReach2D-v0-stage1
+  policy_kwargs: *axes_policy
+  init_from: models/PointReach1D-v0-stage1
   critic_warmup: !!float 5e5
   n_timesteps: !!float 3e6
   learning_rate: lin_1e-4
@@ -78,27 +75,25 @@ PointReach2D-v0-stage1:
   env_id: MinJerk/PointReach2D-v0
   policy: agents.policies.AxisSharedPolicy
   policy_kwargs: *axes_policy
+  n_timesteps: !!float 6e6
   train_env_kwargs:
     terminal_weight: 100.0
 
-# 3-D: the axis-shared policy does not depend on the number of axes, so 3-D starts from the
-# shipped 2-D policy (init_from: actor, per-axis critic, log std and reward scale; the
-# whole-observation critic starts fresh), lets only the critic learn for 1M steps
-# (critic_warmup), then fine-tunes with a small learning rate, 256 copies and batch 8000.
-# Seed 0 (100 held-out episodes): jerk_ratio 1.097, error 0.064% of A, success 100%, 484 s
-# (the gain 2-D policy alone moves the same: 1.0998 at the start of the fine-tune).
+MinJerk/PointReach2D-v0:
+  <<: *axes
+  init_from: models/PointReach2D-v0-stage1
+
+# 3-D: the axis-shared policy does not depend on the number of axes, so 3-D's stage 2 starts
+# from the 2-D stage-1 policy (init_from: actor, per-axis critic, log std and reward scale; the
+# whole-observation critic starts fresh); its training time is that stage's plus its own.
+# Before it (from the finished 2-D policy of the recipe before, 1M steps of critic warm-up,
+# 4M at lin_5e-5, 256 copies, batch 8000): jerk_ratio 1.097, error 0.064% of A, success 100%.
 # With the first (MLP-actor) 2-D policy: from scratch, 10M steps (20 min) stalled at 1.8%
-# error, success 6%; the 2-D policy alone got 0.38%, 88%; fine-tuning at lin_3e-4 undid it
-# within 250k steps (2.2% error; 10% without the critic warm-up); 256 copies and batch 8000:
-# 0.37%, 88%, 1.99 J* (213 s); 64 copies: 0.43%, 85%, 434 s.
+# error, success 6%; fine-tuning at lin_3e-4 undid the 2-D policy within 250k steps (2.2% error;
+# 10% without the critic warm-up).
 MinJerk/PointReach3D-v0:
   <<: *axes
-  init_from: models/PointReach2D-v0
-  critic_warmup: !!float 1e6
-  n_timesteps: !!float 4e6
-  learning_rate: lin_5e-5
-  n_envs: 256
-  batch_size: 8000
+  init_from: models/PointReach2D-v0-stage1
 
 # The target-jump task trains in two stages from scratch, with the gain actor's gains divided by
 # powers of the time to go (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff & Arbib's
@@ -132,7 +127,7 @@ MinJerk/PointReach3D-v0:
 # steps; at lin_2e-4 (8M steps): the return rose (-11400 -> -7500) while the error grew to 26%.
 MinJerk/PointReach2D-TargetJump-v0:
   <<: *axes
-  policy_kwargs: &time_scaled_policy "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)"
+  policy_kwargs: *axes_policy
   init_from: models/PointReach2D-TargetJump-v0-stage1
   critic_warmup: !!float 5e5
   n_timesteps: !!float 3e6
@@ -144,7 +139,7 @@ PointReach2D-TargetJump-v0-stage1:
   <<: *default
   env_id: MinJerk/PointReach2D-TargetJump-v0
   policy: agents.policies.AxisSharedPolicy
-  policy_kwargs: *time_scaled_policy
+  policy_kwargs: *axes_policy
   n_timesteps: !!float 8e6
   train_env_kwargs:
     terminal_weight: 300.0
@@ -168,7 +163,7 @@ PointReach2D-TargetJump-v0-stage1:
 # update, 4x fewer, less noisy updates) it kept 0.94%, 53%.
 MinJerk/PointReach2D-Perturbed-v0:
   <<: *axes
-  policy_kwargs: *time_scaled_policy
+  policy_kwargs: *axes_policy
   init_from: models/PointReach2D-Perturbed-v0-stage1
   critic_warmup: !!float 5e5
   n_timesteps: !!float 3e6
@@ -180,7 +175,7 @@ PointReach2D-Perturbed-v0-stage1:
   <<: *default
   env_id: MinJerk/PointReach2D-Perturbed-v0
   policy: agents.policies.AxisSharedPolicy
-  policy_kwargs: *time_scaled_policy
+  policy_kwargs: *axes_policy
   n_timesteps: !!float 8e6
   train_env_kwargs:
     terminal_weight: 100.0

@@ -27,6 +27,8 @@ TRAIN = ROOT / "scripts" / "train.py"
 
 #: A network and budget small enough to train in about a second.
 TINY = {
+    # the shipped point-mass blocks use the axis-shared gain policy; the tiny runs a plain MLP
+    "policy": "MlpPolicy",
     "n_envs": 4,
     "n_steps": 64,
     "batch_size": 128,
@@ -317,8 +319,8 @@ SHORT_OF_THE_BAR = {
     "PointReach1D-v0-order4": "median endpoint error 72% of A after 12M steps",
     # Training stages: trained with terminal_weight 100, whose optimum stops about 1% short;
     # the shipped policy of the task starts from them.
-    "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.3% of A",
-    "PointReach2D-v0-stage1": "stage 1 (terminal_weight 100): 1.6% of A",
+    "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.5% of A",
+    "PointReach2D-v0-stage1": "stage 1 (terminal_weight 100): 2.3% of A",
     "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 300): 2.1% of A",
     "PointReach2D-Perturbed-v0-stage1": "stage 1 (terminal_weight 100): 2.3% of A",
     "ArmReach-TargetJump-v0": "median endpoint error 33 mm after 5M steps",
@@ -411,10 +413,10 @@ def test_init_from_refuses_a_missing_or_unrelated_policy(tmp_path):
     with pytest.raises(ValueError, match="no parameter"):
         training.warm_start(model.policy, mlp)
     # the same weights under another time-to-go factor would be another law
-    kwargs = dict(actor="gain", time_features=16, state_dependent_std=True, time_scaling=1.0)
-    scaled = PPO(AxisSharedPolicy, gym.make("MinJerk/PointReach2D-v0"), policy_kwargs=kwargs)
-    with pytest.raises(ValueError, match="time_scaling=None, this one 1.0"):
-        training.warm_start(scaled.policy, training.MODELS_DIR / "PointReach2D-v0")
+    kwargs = dict(actor="gain", time_features=16, state_dependent_std=True)
+    unscaled = PPO(AxisSharedPolicy, gym.make("MinJerk/PointReach2D-v0"), policy_kwargs=kwargs)
+    with pytest.raises(ValueError, match="time_scaling=1.0, this one None"):
+        training.warm_start(unscaled.policy, training.MODELS_DIR / "PointReach2D-v0")
 
 
 def test_init_from_rescales_to_the_variants_action_unit():
@@ -435,12 +437,17 @@ def test_init_from_rescales_to_the_variants_action_unit():
     assert (scale, training.action_scale_of("MinJerk/PointReach2D-v0")) == (8.0, 2.0)
     copied = training.warm_start(model.policy, source, scale)
     assert copied[-1] == "actions scaled by 0.25"
-    obs = np.random.default_rng(0).uniform(-1, 1, (5, 8)).astype(np.float32)
+    # observations a movement meets (errors of a few % of A, time to go in (0, 1], step 1/50),
+    # where the source's actions are not clipped, so the rescaled ones are exactly a quarter
+    rng = np.random.default_rng(0)
+    obs = np.concatenate(
+        [rng.uniform(-0.05, 0.05, (5, 6)), rng.uniform(0.2, 1.0, (5, 1)), np.full((5, 1), 0.02)],
+        axis=1,
+    ).astype(np.float32)
+    source_actions = theirs.predict(obs, deterministic=True)[0]
+    assert np.abs(source_actions).max() < 1.0
     np.testing.assert_allclose(
-        model.predict(obs, deterministic=True)[0],
-        0.25 * theirs.predict(obs, deterministic=True)[0],
-        rtol=1e-5,
-        atol=1e-7,
+        model.predict(obs, deterministic=True)[0], 0.25 * source_actions, rtol=1e-5, atol=1e-7
     )
 
 
