@@ -6,7 +6,8 @@ with the same weights for every i. The point-mass dynamics and reward are the sa
 axis (the jerk cost and the terminal error are sums over axes, the observation is the error
 relative to the current target), so the optimal controller is one scalar law applied per
 axis; weight sharing is the structural prior that states this symmetry (as a convolution
-states translation symmetry), not a change of the task. In 1-D it is a plain MLP.
+states translation symmetry), not a change of the task. With the default ``actor="mlp"``, in
+1-D it is a plain MLP.
 
 With ``actor="gain"`` the actor is linear in the state with time-varying gains: the mean action on
 axis i is ``sum_k g_k(tau, h) e_i^(k)``, the gains ``g`` an MLP of the time features alone. The

@@ -18,7 +18,8 @@ default: &default
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0)"
-  # The registered reward weights are kept for the point mass. Training-only weights
+  # One-stage training keeps the registered reward weights (the two-stage presets below set
+  # training-only ones). Training-only weights
   # (train_env_kwargs) were tried on the 1-D task, 12M steps, seed 0: terminal_weight 1000
   # (registered): endpoint error 0.02% of A, jerk_ratio 1.21; 300: 0.03%, 1.38; 100: 2%, 1.01.
 
@@ -41,9 +42,9 @@ default: &default
 # to log_std; with SB3's state-independent noise PPO shrinks the noise everywhere to protect the
 # terminal term, sigma ~ 0.003, and then learns slowly). Stage 1: 6M steps at lin_1e-3; stage 2:
 # 500k steps of critic warm-up, then 3M at lin_1e-4 in all. 9M steps where the recipe before it
-# took 15M.
+# took 15M (3-D: 19M).
 # Seed 0, 100 held-out episodes: 2-D stage 1 1.016 J*, 2.3% of A; stage 2 1.074, 0.20%,
-# success 100%. 1-D seed 2 (the seed the MLP recipe missed): stage 1 1.041, 1.9%; stage 2
+# success 100%; 1-D stage 1 1.003, 1.5%; stage 2 1.040, 0.22%, success 100%. 1-D seed 2 (the seed the MLP recipe missed): stage 1 1.041, 1.9%; stage 2
 # 1.077, 0.18%, success 100%. A shorter recipe (4M + 2.5M): stage 1 1.082 (2-D) and 1.098
 # (1-D seed 2); stage 2 was at 1.114 and 1.137 after 1.5-1.75M steps (stopped).
 # Before it: 1-D used SB3's MlpPolicy (12M + 3M steps; seed 0 1.051, 0.09%; seed 2 1.414,
@@ -51,7 +52,7 @@ default: &default
 # without the time scaling (12M + 3M; 1.0998, 0.018%, success 100%). The plain MlpPolicy learned
 # 2-D about three times slower than 1-D (18M steps left 2-D at 6% error and 3-D at 27%); the MLP
 # actor in two stages (8M + 3M): 1.14, 1.9%, success 29%; the gain actor without the Fourier
-# features, one stage, 12M: 2.95 (the learned gains are nearly constant in time).
+# features, one stage, 12M: 2-D 2.95, 1-D 2.41 (the learned gains are nearly constant in time).
 PointReach1D-v0-stage1:
   <<: *default
   env_id: MinJerk/PointReach1D-v0
@@ -84,8 +85,11 @@ MinJerk/PointReach2D-v0:
   init_from: models/PointReach2D-v0-stage1
 
 # 3-D: the axis-shared policy does not depend on the number of axes, so 3-D's stage 2 starts
-# from the 2-D stage-1 policy (init_from: actor, per-axis critic, log std and reward scale; the
-# whole-observation critic starts fresh); its training time is that stage's plus its own.
+# from the 2-D stage-1 policy (init_from: actor, per-axis critic, log std and reward scale; of the
+# whole-observation critic only the first-layer weights start fresh, since its input size
+# differs); its training time is that stage's plus its own.
+# Seed 0 (100 held-out episodes): jerk_ratio 1.063, error 0.74% of A, success 100% (527 s after
+# the 2-D stage 1's 835 s). The finished 2-D policy runs unchanged in 3-D at 1.074, 0.20%.
 # Before it (from the finished 2-D policy of the recipe before, 1M steps of critic warm-up,
 # 4M at lin_5e-5, 256 copies, batch 8000): jerk_ratio 1.097, error 0.064% of A, success 100%.
 # With the first (MLP-actor) 2-D policy: from scratch, 10M steps (20 min) stalled at 1.8%
@@ -112,7 +116,7 @@ MinJerk/PointReach3D-v0:
 # the LQ optimum's.
 # A warm start from the 2-D policy does not re-plan: the 2-D training meets only scaled copies
 # of one reach, so the gain policy's response to the state after a jump is not pinned down
-# (the rescaled gain 2-D policy alone: 40% error of A); training on the jumps meets them.
+# (the unscaled gain 2-D policy shipped then, rescaled and run alone: 40% of A off); training on the jumps meets them.
 # The gain actor without time_scaling (the policy shipped before, same two stages, registered
 # weight in stage 2): success 6%, 1.25%, jerk 1.61x feedback (stage 1: 2.6%); its late
 # position gains were 5-10x below the optimum's. time_scaling=0.3 blew up at lin_1e-3 (the
@@ -149,7 +153,7 @@ PointReach2D-TargetJump-v0-stage1:
 # the time-scaled gain actor (stage 1: 8M steps, training-only weight 100; stage 2: 3M at
 # lin_1e-4 after 500k of critic warm-up, training-only weight 3000). Seed 0 (100 held-out episodes): error 0.27% of A, success 95%,
 # jerk cost 1.09x the feedback agent's (stage 1: 2.3%, 1.03x).
-# Before it (the policy shipped until 2026-12-16): the shipped gain 2-D policy (no time scaling),
+# Before it (the policy shipped until 2026-12-16): the then-shipped gain 2-D policy (no time scaling),
 # its commands rescaled to the larger action unit (action_scale 4 against 2: warm_start calls
 # scale_actions), fine-tuned with 256 copies, batch 8000, lin_5e-5, 6M steps after 1M of critic
 # warm-up: 0.53%, success 80% (alone, rescaled: 0.58%, 83%); its misses were short reaches,
@@ -181,7 +185,9 @@ PointReach2D-Perturbed-v0-stage1:
     terminal_weight: 100.0
 
 # The cost-order experiment ("why not minimum snap?"): the 1-D task with the action and the
-# scored cost moved to acceleration (n = 2) or snap (n = 4); same recipe as the jerk task.
+# scored cost moved to acceleration (n = 2) or snap (n = 4). They keep the first, one-stage recipe
+# (the default block: MlpPolicy, 12M steps, the registered weights); the n = 3 task now trains
+# the two-stage gain actor above.
 PointReach1D-v0-order2:
   <<: *default
   env_id: MinJerk/PointReach1D-v0

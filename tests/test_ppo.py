@@ -34,7 +34,8 @@ TINY = {
     "batch_size": 128,
     "n_epochs": 1,
     "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.Tanh, log_std_init=-1.0)",
-    # the shipped 1-D and 2-D blocks are stage 2 of a recipe: the tiny runs start fresh
+    # the shipped point-mass and arm blocks start from another policy (init_from): the tiny
+    # runs start fresh
     "init_from": None,
     "critic_warmup": None,
 }
