@@ -32,26 +32,30 @@ default: &default
 # 1% short (1/(1 + 100) of A); stage 2 starts from it on the registered reward at a small
 # learning rate, which closes the endpoint error in the stiff directions without reshaping the
 # movement.
-# 1-D, 2-D and 3-D share one policy and one recipe (since 2026-12-16, third session): one
-# network shared by the coordinate axes (agents/policies.py; the dynamics and the reward are
-# the same on every axis, so the optimal law is one scalar law per axis), whose actor is a
-# time-varying linear feedback law (actor='gain': command = sum_k g_k(clock) e^(k) per axis, the
-# gains an MLP of the clock with 16 Fourier features: the form of the LQ optimum) with the gains
-# divided by powers of the time to go (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff
-# & Arbib's re-planning law), and a state-dependent exploration noise (a learned per-axis offset
-# to log_std; with SB3's state-independent noise PPO shrinks the noise everywhere to protect the
-# terminal term, sigma ~ 0.003, and then learns slowly). Stage 1: 6M steps at lin_1e-3; stage 2:
-# 500k steps of critic warm-up, then 3M at lin_1e-4 in all. 9M steps where the recipe before it
-# took 15M (3-D: 19M).
-# Seed 0, 100 held-out episodes: 2-D stage 1 1.016 J*, 2.3% of A; stage 2 1.074, 0.20%,
-# success 100%; 1-D stage 1 1.003, 1.5%; stage 2 1.040, 0.22%, success 100%. 1-D seed 2 (the seed the MLP recipe missed): stage 1 1.041, 1.9%; stage 2
-# 1.077, 0.18%, success 100%. A shorter recipe (4M + 2.5M): stage 1 1.082 (2-D) and 1.098
-# (1-D seed 2); stage 2 was at 1.114 and 1.137 after 1.5-1.75M steps (stopped).
-# Before it: 1-D used SB3's MlpPolicy (12M + 3M steps; seed 0 1.051, 0.09%; seed 2 1.414,
-# 2.4%, success 46%: its stage 1 had not converged, 5.3% of A at 1.36 J*); 2-D the gain actor
-# without the time scaling (12M + 3M; 1.0998, 0.018%, success 100%). The plain MlpPolicy learned
-# 2-D about three times slower than 1-D (18M steps left 2-D at 6% error and 3-D at 27%); the MLP
-# actor in two stages (8M + 3M): 1.14, 1.9%, success 29%; the gain actor without the Fourier
+# The point-mass policy is one network shared by the coordinate axes (agents/policies.py; the
+# dynamics and the reward are the same on every axis, so the optimal law is one scalar law per
+# axis), whose actor is a time-varying linear feedback law (actor='gain': command = sum_k
+# g_k(clock) e^(k) per axis, the gains an MLP of the clock with 16 Fourier features: the form of
+# the LQ optimum), with a state-dependent exploration noise (a learned per-axis offset to
+# log_std; with SB3's state-independent noise PPO shrinks the noise everywhere to protect the
+# terminal term, sigma ~ 0.003, and then learns slowly; 2-D, seed 0: 21% error after 3M steps
+# with it, 1.4% with the state-dependent noise).
+# 1-D (since the third session of 2026-12-16) also divides the gains by powers of the time to go
+# (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff & Arbib's re-planning law), which
+# halves stage 1: 6M steps at lin_1e-3; stage 2: 500k steps of critic warm-up, then 3M in all
+# at lin_1e-4. Seeds 0, 1, 2 (100 held-out episodes): stage 1 1.003, 1.031, 1.041 J* at 1.5%,
+# 1.3%, 1.9% of A; stage 2 1.040, 1.060, 1.077 J* at 0.21%, 0.12%, 0.18%, success 100% each.
+# Before it 1-D used SB3's MlpPolicy (12M + 3M steps: seed 0 1.051, 0.09%; seed 2 1.414, 2.4%,
+# success 46%: its stage 1 had not converged, 5.3% of A at 1.36 J*).
+# 2-D keeps the gain actor without the time scaling and a 12M-step stage 1: seed 0 stage 1
+# 1.053, 1.6%; stage 2 1.0998, 0.018%, success 100% (seeds 1, 2: 1.088, 1.038). The 1-D recipe
+# (time scaling, 6M + 3M) was tried on 2-D and not adopted: seed 0 1.016, 2.3% after stage 1 and
+# 1.074, 0.20%, 100% after stage 2, and seed 2 1.025, 2.2% and 1.067, 0.23%, but seed 1 1.072,
+# 3.0% and 1.140, 0.27% (above the 1.10 bar; stage 2 with a training-only weight 300 instead: 1.11 at 1.4% after 1.5M steps,
+# stopped); a shorter one (4M + 2.5M): stage 1 1.082, stage 2 1.114 after 1.5M (stopped).
+# Tried before: the MLP actor (12M steps, one stage, the first shipped policy): 1.74, 0.26%,
+# success 95%; the MLP actor in two stages (8M + 3M): 1.14, 1.9%, success 29%; the gain actor
+# with an 8M-step stage 1: 1.18, 0.12%, success 100%; the gain actor without the Fourier
 # features, one stage, 12M: 2-D 2.95, 1-D 2.41 (the learned gains are nearly constant in time).
 PointReach1D-v0-stage1:
   <<: *default
@@ -71,33 +75,41 @@ MinJerk/PointReach1D-v0: &axes
   n_timesteps: !!float 3e6
   learning_rate: lin_1e-4
 
+MinJerk/PointReach2D-v0:
+  <<: *axes
+  policy_kwargs: &unscaled_policy "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16)"
+  init_from: models/PointReach2D-v0-stage1
+
 PointReach2D-v0-stage1:
   <<: *default
   env_id: MinJerk/PointReach2D-v0
   policy: agents.policies.AxisSharedPolicy
-  policy_kwargs: *axes_policy
-  n_timesteps: !!float 6e6
+  policy_kwargs: *unscaled_policy
   train_env_kwargs:
     terminal_weight: 100.0
 
-MinJerk/PointReach2D-v0:
-  <<: *axes
-  init_from: models/PointReach2D-v0-stage1
-
-# 3-D: the axis-shared policy does not depend on the number of axes, so 3-D's stage 2 starts
-# from the 2-D stage-1 policy (init_from: actor, per-axis critic, log std and reward scale; of the
+# 3-D: the axis-shared policy does not depend on the number of axes, so 3-D starts from the
+# shipped 2-D policy (init_from: actor, per-axis critic, log std and reward scale; of the
 # whole-observation critic only the first-layer weights start fresh, since its input size
-# differs); its training time is that stage's plus its own.
-# Seed 0 (100 held-out episodes): jerk_ratio 1.063, error 0.74% of A, success 100% (527 s after
-# the 2-D stage 1's 835 s). The finished 2-D policy runs unchanged in 3-D at 1.074, 0.20%.
-# Before it (from the finished 2-D policy of the recipe before, 1M steps of critic warm-up,
-# 4M at lin_5e-5, 256 copies, batch 8000): jerk_ratio 1.097, error 0.064% of A, success 100%.
+# differs), lets only the critic learn for 1M steps (critic_warmup), then fine-tunes with a
+# small learning rate, 256 copies and batch 8000.
+# Seed 0 (100 held-out episodes): jerk_ratio 1.097, error 0.064% of A, success 100%, 484 s
+# (the gain 2-D policy alone moves the same: 1.0998 at the start of the fine-tune). Tried (third
+# session of 2026-12-16): stage 2 of the time-scaled recipe in 3-D from its 2-D stage 1 (3M
+# steps): 1.063, 0.74%, success 100% (not adopted with that 2-D recipe).
 # With the first (MLP-actor) 2-D policy: from scratch, 10M steps (20 min) stalled at 1.8%
-# error, success 6%; fine-tuning at lin_3e-4 undid the 2-D policy within 250k steps (2.2% error;
-# 10% without the critic warm-up).
+# error, success 6%; the 2-D policy alone got 0.38%, 88%; fine-tuning at lin_3e-4 undid it
+# within 250k steps (2.2% error; 10% without the critic warm-up); 256 copies and batch 8000:
+# 0.37%, 88%, 1.99 J* (213 s); 64 copies: 0.43%, 85%, 434 s.
 MinJerk/PointReach3D-v0:
   <<: *axes
-  init_from: models/PointReach2D-v0-stage1
+  policy_kwargs: *unscaled_policy
+  init_from: models/PointReach2D-v0
+  critic_warmup: !!float 1e6
+  n_timesteps: !!float 4e6
+  learning_rate: lin_5e-5
+  n_envs: 256
+  batch_size: 8000
 
 # The target-jump task trains in two stages from scratch, with the gain actor's gains divided by
 # powers of the time to go (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff & Arbib's
@@ -185,9 +197,9 @@ PointReach2D-Perturbed-v0-stage1:
     terminal_weight: 100.0
 
 # The cost-order experiment ("why not minimum snap?"): the 1-D task with the action and the
-# scored cost moved to acceleration (n = 2) or snap (n = 4). They keep the first, one-stage recipe
-# (the default block: MlpPolicy, 12M steps, the registered weights); the n = 3 task now trains
-# the two-stage gain actor above.
+# scored cost moved to acceleration (n = 2) or snap (n = 4). n = 2 keeps the first, one-stage
+# recipe (the default block: MlpPolicy, 12M steps, the registered weights); n = 4 trains the two
+# stages of the jerk task (below).
 PointReach1D-v0-order2:
   <<: *default
   env_id: MinJerk/PointReach1D-v0
@@ -195,15 +207,39 @@ PointReach1D-v0-order2:
     cost_order: 2
 
 # With snap as the action, exploration noise at log_std -2 costs ~20000 in the terminal term
-# (jerk error (j D^3/A)^2): PPO kept the point still (91% error after 12M steps at log_std -2;
-# 72% at -4, the shipped preset; the 2-D recipe's state-dependent noise: 100% after 4.25M;
-# the 2-D gain actor: 200% (overshoot) after 3.5M).
+# (jerk error (j D^3/A)^2): the one-stage MLP recipe kept the point still (91% error after 12M
+# steps at log_std -2; 72% at -4, the policy shipped until the third session of 2026-12-16; the
+# 2-D recipe's state-dependent noise: 100% after 4.25M; the unscaled gain actor: 200%
+# (overshoot) after 3.5M; the time-scaled gain actor at lin_1e-3: 17x A off after the first
+# update). Order 4 therefore trains the two stages of the jerk task with the time-scaled gain
+# actor at a 10x smaller learning rate and log_std -4: stage 1 6M steps at lin_1e-4 with the
+# training-only weight 100 (the weight-100 optimum stops 1.0% short at order 4 too); stage 2 at
+# lin_3e-5 on the registered weight. Seed 0 (100 held-out episodes): stage 1 1.5% of A off at
+# 3.66x the minimum snap cost; stage 2 0.47%, success 100%, 3.58x, peak/mean speed 2.66
+# (analytic 2.19); 1376 + 467 s.
+PointReach1D-v0-order4-stage1:
+  <<: *default
+  env_id: MinJerk/PointReach1D-v0
+  env_kwargs:
+    cost_order: 4
+  policy: agents.policies.AxisSharedPolicy
+  policy_kwargs: &order4_policy "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-4.0, state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)"
+  n_timesteps: !!float 6e6
+  learning_rate: lin_1e-4
+  train_env_kwargs:
+    terminal_weight: 100.0
+
 PointReach1D-v0-order4:
   <<: *default
   env_id: MinJerk/PointReach1D-v0
   env_kwargs:
     cost_order: 4
-  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-4.0)"
+  policy: agents.policies.AxisSharedPolicy
+  policy_kwargs: *order4_policy
+  init_from: models/PointReach1D-v0-order4-stage1
+  critic_warmup: !!float 5e5
+  n_timesteps: !!float 3e6
+  learning_rate: lin_3e-5
 
 # The arm (MuJoCo, no native vector env: DummyVecEnv of gym.make copies). Its observation mixes
 # joint angles, activations and hand state, so observations are normalised too. The common

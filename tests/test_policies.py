@@ -368,11 +368,14 @@ def test_report_reads_the_gains_of_the_shipped_gain_policies():
     from agents.report import gain_schedules
 
     schedules = gain_schedules(Path(__file__).resolve().parents[1] / "models")
-    assert {"PointReach2D-v0", "PointReach2D-TargetJump-v0"} <= set(schedules)
+    assert {"PointReach2D-v0", "PointReach2D-TargetJump-v0", "PointReach1D-v0-order4"} <= set(
+        schedules
+    )
     assert not any(name.endswith("-stage1") for name in schedules)
-    optimal, _ = lq_solution(3, 50, 1.0, 1000.0)
-    for item in schedules.values():
-        assert item["learned"].shape == (50, 3) and np.isfinite(item["learned"]).all()
+    for name, item in schedules.items():
+        order = 4 if name.endswith("-order4") else 3
+        optimal, _ = lq_solution(order, 50, 1.0, 1000.0)
+        assert item["learned"].shape == (50, order) and np.isfinite(item["learned"]).all()
         np.testing.assert_allclose(item["optimal"], optimal, rtol=1e-12)  # K, units of A and D
         assert item["t"][0] == 0.0 and item["t"][-1] == pytest.approx(0.98)
 

@@ -317,11 +317,11 @@ def test_every_task_has_a_shipped_reference_policy():
 #: Shipped policies known to miss the endpoint-error bar (median on the 100 benchmark
 #: episodes, see docs/training.md); strict, so a retrained policy that passes is noticed.
 SHORT_OF_THE_BAR = {
-    "PointReach1D-v0-order4": "median endpoint error 72% of A after 12M steps",
     # Training stages: trained with terminal_weight 100, whose optimum stops about 1% short;
     # the shipped policy of the task starts from them.
     "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.5% of A",
-    "PointReach2D-v0-stage1": "stage 1 (terminal_weight 100): 2.3% of A",
+    "PointReach2D-v0-stage1": "stage 1 (terminal_weight 100): 1.6% of A",
+    "PointReach1D-v0-order4-stage1": "stage 1 of order 4 (terminal_weight 100): 1.5% of A",
     "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 300): 2.1% of A",
     "PointReach2D-Perturbed-v0-stage1": "stage 1 (terminal_weight 100): 2.3% of A",
     "ArmReach-TargetJump-v0": "median endpoint error 33 mm after 5M steps",
@@ -414,10 +414,10 @@ def test_init_from_refuses_a_missing_or_unrelated_policy(tmp_path):
     with pytest.raises(ValueError, match="no parameter"):
         training.warm_start(model.policy, mlp)
     # the same weights under another time-to-go factor would be another law
-    kwargs = dict(actor="gain", time_features=16, state_dependent_std=True)
-    unscaled = PPO(AxisSharedPolicy, gym.make("MinJerk/PointReach2D-v0"), policy_kwargs=kwargs)
-    with pytest.raises(ValueError, match="time_scaling=1.0, this one None"):
-        training.warm_start(unscaled.policy, training.MODELS_DIR / "PointReach2D-v0")
+    kwargs = dict(actor="gain", time_features=16, state_dependent_std=True, time_scaling=1.0)
+    scaled = PPO(AxisSharedPolicy, gym.make("MinJerk/PointReach2D-v0"), policy_kwargs=kwargs)
+    with pytest.raises(ValueError, match="time_scaling=None, this one 1.0"):
+        training.warm_start(scaled.policy, training.MODELS_DIR / "PointReach2D-v0")
 
 
 def test_init_from_rescales_to_the_variants_action_unit():

@@ -1,11 +1,11 @@
 env_id: MinJerk/PointReach2D-v0
 preset: PointReach2D-v0-stage1
 seed: 0
-n_timesteps: 6000000
+n_timesteps: 12000000
 env_kwargs: {}
 hyperparams:
   policy: agents.policies.AxisSharedPolicy
-  n_timesteps: 6000000.0
+  n_timesteps: 12000000.0
   n_envs: 64
   normalize: '{''norm_obs'': False, ''norm_reward'': True}'
   n_steps: 125
@@ -19,7 +19,7 @@ hyperparams:
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0,
-    state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)
+    state_dependent_std=True, actor='gain', time_features=16)
   env_id: MinJerk/PointReach2D-v0
   train_env_kwargs:
     terminal_weight: 100.0

@@ -19,7 +19,7 @@ hyperparams:
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0,
-    state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)
+    state_dependent_std=True, actor='gain', time_features=16)
   init_from: models/PointReach2D-v0-stage1
   critic_warmup: 500000.0
   env_id: MinJerk/PointReach2D-v0
