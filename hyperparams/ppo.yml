@@ -212,7 +212,7 @@ PointReach1D-v0-order2:
 # 2-D recipe's state-dependent noise: 100% after 4.25M; the unscaled gain actor: 200%
 # (overshoot) after 3.5M; the time-scaled gain actor at lin_1e-3: 17x A off after the first
 # update). Order 4 therefore trains the two stages of the jerk task with the time-scaled gain
-# actor at a 10x smaller learning rate and log_std -4: stage 1 6M steps at lin_1e-4 with the
+# actor at smaller learning rates (10x in stage 1, about 3x in stage 2) and log_std -4: stage 1 6M steps at lin_1e-4 with the
 # training-only weight 100 (the weight-100 optimum stops 1.0% short at order 4 too); stage 2 at
 # lin_3e-5 on the registered weight. Seed 0 (100 held-out episodes): stage 1 1.5% of A off at
 # 3.66x the minimum snap cost; stage 2 0.47%, success 100%, 3.58x, peak/mean speed 2.66
