@@ -10,7 +10,7 @@ on thousands of copies in one process::
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -19,45 +19,37 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 
-class _MetricsRow(Mapping):
-    """Copy ``i``'s view of a batch's lazy episode metrics (floats)."""
+class _CopyRow(Mapping):
+    """Copy ``i``'s read-only view of a mapping of per-copy arrays, read on access.
 
-    def __init__(self, metrics: Mapping, i: int):
-        self._metrics, self._i = metrics, i
-
-    def __getitem__(self, key: str) -> float:
-        return float(self._metrics[key][self._i])
-
-    def __iter__(self):
-        return iter(self._metrics)
-
-    def __len__(self) -> int:
-        return len(self._metrics)
-
-
-class _StepRow(Mapping):
-    """Copy ``i``'s view of a step's per-copy info arrays (Python scalars, read on access).
-
-    SB3 reads only ``episode``/``is_success`` of a running copy's info, so building a dict of
-    every reward term for every copy at every step (a third of the adapter's time) is
-    deferred until a key is read; ``dict(row)`` gives the plain dict.
+    ``keys`` limits the view to those keys (default: every key of ``arrays``); ``scalar`` turns
+    an element into a Python scalar. Used for a step's reward terms (SB3 reads only
+    ``episode``/``is_success`` of a running copy's info, so a dict of every term for every
+    copy at every step, a third of the adapter's time, is not built) and for the batch's lazy
+    episode metrics (floats). ``dict(row)`` gives the plain dict.
     """
 
-    __slots__ = ("_infos", "_keys", "_i")
+    __slots__ = ("_arrays", "_keys", "_i", "_scalar")
 
-    def __init__(self, infos: Mapping, keys: Sequence[str], i: int):
-        self._infos, self._keys, self._i = infos, keys, i
+    def __init__(
+        self,
+        arrays: Mapping,
+        i: int,
+        keys: Sequence[str] | None = None,
+        scalar: Callable[[Any], Any] = float,
+    ):
+        self._arrays, self._i, self._keys, self._scalar = arrays, i, keys, scalar
 
     def __getitem__(self, key: str) -> Any:
-        if key not in self._keys:
+        if self._keys is not None and key not in self._keys:
             raise KeyError(key)
-        return self._infos[key][self._i].item()
+        return self._scalar(self._arrays[key][self._i])
 
     def __iter__(self):
-        return iter(self._keys)
+        return iter(self._arrays if self._keys is None else self._keys)
 
     def __len__(self) -> int:
-        return len(self._keys)
+        return len(self._arrays if self._keys is None else self._keys)
 
     def __repr__(self) -> str:
         return repr(dict(self))
@@ -112,14 +104,14 @@ class SB3VecEnv(VecEnv):
             and value.shape[:1] == (self.num_envs,)
         ]
         out: list[Mapping[str, Any]] = [
-            _StepRow(infos, per_copy_keys, i) for i in range(self.num_envs)
+            _CopyRow(infos, i, per_copy_keys, np.generic.item) for i in range(self.num_envs)
         ]
         for i in np.flatnonzero(dones):
             info = out[i] = dict(out[i])
             info["terminal_observation"] = infos["final_obs"][i]
             info["TimeLimit.truncated"] = bool(truncations[i] and not terminations[i])
             if "metrics" in infos:
-                info["metrics"] = _MetricsRow(infos["metrics"], int(i))
+                info["metrics"] = _CopyRow(infos["metrics"], int(i))
             info["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i])}
             self._returns[i] = 0.0
             self._lengths[i] = 0

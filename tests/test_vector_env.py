@@ -102,16 +102,11 @@ def test_sb3_adapter_reproduces_the_single_env_and_trains():
 
 
 def test_sb3_adapter_infos_hold_each_copys_terms_and_keep_them():
-    venv = make_sb3_vec_env("MinJerk/PointReach2D-TargetJump-v0", num_envs=3, seed=4)
-    vector = gym.make_vec(
-        "MinJerk/PointReach2D-TargetJump-v0",
-        num_envs=3,
-        vectorization_mode="vector_entry_point",
-        autoreset_mode=AutoresetMode.SAME_STEP,
-    )
+    env_id = "MinJerk/PointReach2D-TargetJump-v0"
+    venv = make_sb3_vec_env(env_id, num_envs=COPIES, seed=4)
     venv.reset()
-    vector.reset(seed=[4, 5, 6])
-    actions = np.random.default_rng(0).uniform(-1, 1, size=(50, 3, 2))
+    vector, *_ = singles_and_vector(env_id, 4, AutoresetMode.SAME_STEP)  # copies seeded 4 + i
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(50, COPIES, 2))
     keys = {
         "reward_jerk",
         "reward_terminal",
@@ -124,7 +119,7 @@ def test_sb3_adapter_infos_hold_each_copys_terms_and_keep_them():
     for t in range(50):
         _, _, dones, infos = venv.step(actions[t])
         _, _, _, _, expected = vector.step(actions[t])
-        for i in range(3):
+        for i in range(COPIES):
             assert set(infos[i]) >= keys
             for key in keys:
                 assert infos[i][key] == expected[key][i].item()
@@ -134,7 +129,7 @@ def test_sb3_adapter_infos_hold_each_copys_terms_and_keep_them():
     assert dones.all() and isinstance(infos[0], dict) and "episode" in infos[0]
     # infos of earlier steps still hold their own step's values
     for infos, expected in kept:
-        for i in range(3):
+        for i in range(COPIES):
             assert dict(infos[i])["reward_jerk"] == expected["reward_jerk"][i]
 
 
