@@ -155,6 +155,11 @@ class AxisSharedExtractor(nn.Module):
         self.critic_full = _mlp([obs_size + clock_size - 2, *net_arch, 1], activation)
         self.latent_dim_pi = dim * self.outputs
         self.latent_dim_vf = 1
+        self.gain_rows = slice(0, self.order)  # the gains' rows of the actor's last layer
+
+    def heads(self) -> list[tuple[nn.Sequential, float]]:
+        """The networks whose last layers get SB3's initial gains (policy 0.01, value 1)."""
+        return [(self.actor, 0.01), (self.critic_axis, 1.0), (self.critic_full, 1.0)]
 
     def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
         # policies saved while the buffer was persistent carry it: it is derived, drop it
@@ -214,7 +219,75 @@ class AxisSharedExtractor(nn.Module):
         return self.forward_actor(obs, clock), self.forward_critic(obs, clock)
 
 
-class AxisSharedPolicy(ActorCriticPolicy):
+class _HeadlessPolicy(ActorCriticPolicy):
+    """SB3's ``ActorCriticPolicy`` around an extractor that outputs the mean action (then, with
+    ``state_dependent_std``, the log std offsets) and the value itself: no extra linear heads.
+
+    The extractor lists its last layers and their initial gains in ``heads()`` and the rows of
+    its actor's last layer that make gains in ``gain_rows``; with ``time_scaling`` those rows
+    start at zero (the ``zero`` agent).
+    """
+
+    def __init__(
+        self,
+        *args: Any,
+        state_dependent_std: bool = False,
+        log_std_min: float = -20.0,
+        time_features: int = 0,
+        time_scaling: float | None = None,
+        **kwargs: Any,
+    ):
+        kwargs.setdefault("activation_fn", nn.Tanh)
+        self.time_features = _check_time_features(time_features)
+        self.time_scaling = _check_time_scaling(time_scaling, getattr(self, "actor_kind", "gain"))
+        self.state_dependent_std = bool(state_dependent_std)
+        self.log_std_min = _check_log_std_min(log_std_min)
+        super().__init__(*args, **kwargs)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            state_dependent_std=self.state_dependent_std,
+            log_std_min=self.log_std_min,
+            time_features=self.time_features,
+            time_scaling=self.time_scaling,
+        )
+        return data
+
+    def _get_action_dist_from_latent(self, latent_pi: th.Tensor):
+        dim = int(self.action_space.shape[0])
+        log_std = self.log_std
+        if self.state_dependent_std:
+            log_std = log_std + latent_pi[:, dim:]
+        log_std = th.clamp(log_std, self.log_std_min, 2.0)
+        return self.action_dist.proba_distribution(latent_pi[:, :dim], log_std)
+
+    def _hidden_sizes(self) -> list[int]:
+        arch = self.net_arch
+        if isinstance(arch, dict):
+            arch = arch.get("pi", [64, 64])
+        return list(arch) if arch else [64, 64]
+
+    def _build(self, lr_schedule) -> None:
+        super()._build(lr_schedule)
+        self.action_net = nn.Identity()
+        self.value_net = nn.Identity()
+        if self.ortho_init:  # SB3's gains for the last layers: 0.01 (policy), 1 (value)
+            for head, gain in self.mlp_extractor.heads():
+                nn.init.orthogonal_(head[-1].weight, gain=gain)
+                nn.init.zeros_(head[-1].bias)
+            if self.time_scaling is not None:
+                # the time-to-go factor can be large at the last step (~600 for jerk with
+                # c = 0.1): start from zero gains (the `zero` agent), not from random ones
+                # that it would blow up into saturated commands
+                with th.no_grad():
+                    self.mlp_extractor.actor[-1].weight[self.mlp_extractor.gain_rows] = 0.0
+        self.optimizer = self.optimizer_class(
+            self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
+
+
+class AxisSharedPolicy(_HeadlessPolicy):
     """PPO policy with one MLP shared by the coordinate axes (see the module docstring).
 
     ``net_arch`` is a list of hidden sizes (default [64, 64]) used by the actor and both
@@ -227,42 +300,14 @@ class AxisSharedPolicy(ActorCriticPolicy):
     the module docstring; default None: no scaling).
     """
 
-    def __init__(
-        self,
-        *args: Any,
-        state_dependent_std: bool = False,
-        log_std_min: float = -20.0,
-        actor: str = "mlp",
-        time_features: int = 0,
-        time_scaling: float | None = None,
-        **kwargs: Any,
-    ):
-        kwargs.setdefault("activation_fn", nn.Tanh)
+    def __init__(self, *args: Any, actor: str = "mlp", **kwargs: Any):
         self.actor_kind = _check_actor(actor)
-        self.time_features = _check_time_features(time_features)
-        self.time_scaling = _check_time_scaling(time_scaling, self.actor_kind)
-        self.state_dependent_std = bool(state_dependent_std)
-        self.log_std_min = _check_log_std_min(log_std_min)
         super().__init__(*args, **kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(
-            state_dependent_std=self.state_dependent_std,
-            log_std_min=self.log_std_min,
-            actor=self.actor_kind,
-            time_features=self.time_features,
-            time_scaling=self.time_scaling,
-        )
+        data["actor"] = self.actor_kind
         return data
-
-    def _get_action_dist_from_latent(self, latent_pi: th.Tensor):
-        dim = self.mlp_extractor.dim
-        log_std = self.log_std
-        if self.state_dependent_std:
-            log_std = log_std + latent_pi[:, dim:]
-        log_std = th.clamp(log_std, self.log_std_min, 2.0)
-        return self.action_dist.proba_distribution(latent_pi[:, :dim], log_std)
 
     def scale_actions(self, factor: float) -> None:
         """Multiply the mean action and the noise by ``factor`` (a warm start from a task whose
@@ -305,14 +350,10 @@ class AxisSharedPolicy(ActorCriticPolicy):
         return out[:, : extractor.order].cpu().numpy().astype(np.float64)
 
     def _build_mlp_extractor(self) -> None:
-        arch = self.net_arch
-        if isinstance(arch, dict):
-            arch = arch.get("pi", [64, 64])
-        hidden = list(arch) if arch else [64, 64]
         self.mlp_extractor = AxisSharedExtractor(
             self.features_dim,
             int(self.action_space.shape[0]),
-            hidden,
+            self._hidden_sizes(),
             self.activation_fn,
             self.state_dependent_std,
             self.actor_kind,
@@ -320,27 +361,120 @@ class AxisSharedPolicy(ActorCriticPolicy):
             self.time_scaling,
         )
 
-    def _build(self, lr_schedule) -> None:
-        super()._build(lr_schedule)
-        # The extractor already outputs the mean action and the value: no extra linear heads.
-        self.action_net = nn.Identity()
-        self.value_net = nn.Identity()
-        if self.ortho_init:  # SB3's gains for the last layers: 0.01 (policy), 1 (value)
-            for head, gain in (
-                (self.mlp_extractor.actor, 0.01),
-                (self.mlp_extractor.critic_axis, 1.0),
-                (self.mlp_extractor.critic_full, 1.0),
-            ):
-                nn.init.orthogonal_(head[-1].weight, gain=gain)
-                nn.init.zeros_(head[-1].bias)
-            if self.time_scaling is not None:
-                # the time-to-go factor reaches (h + c)^-n at the last step (~600 for jerk,
-                # c = 0.1): start from zero gains (the `zero` agent), not from random ones
-                # that it would blow up into saturated commands
-                with th.no_grad():
-                    self.mlp_extractor.actor[-1].weight[: self.mlp_extractor.order] = 0.0
-        self.optimizer = self.optimizer_class(
-            self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+
+class ArmGainExtractor(nn.Module):
+    """The arm's gain actor and critic; ``forward_actor`` returns the mean command (batch, 2).
+
+    The mean command is ``G(context) x + b(context)``: ``x`` holds the two activations and the
+    hand's position, velocity and acceleration relative to the target (the observation's
+    units: A, A/D, A/D^2), the 2 x 8 gains ``G`` and the offsets ``b`` are an MLP of the context
+    (joint angles and velocities, time to go, control step, amplitude and the clock's Fourier
+    features). The hand-state gains are multiplied by the amplitude (A / 0.1 m: the torque a
+    reach needs grows with its size while the observed errors are in units of A) and, with
+    ``time_scaling=c``, divided by ``(tau + c)^(3-k)`` for derivative k, as the point mass's.
+    The critic is an MLP of the observation and the clock's features.
+    """
+
+    def __init__(
+        self,
+        obs_size: int,
+        net_arch: list[int],
+        activation: type[nn.Module],
+        state_dependent_std: bool = False,
+        time_features: int = 0,
+        time_scaling: float | None = None,
+    ):
+        from envs import arm_reach as ar
+
+        super().__init__()
+        if obs_size != ar.OBS_SIZE:
+            raise ValueError(
+                f"observation size {obs_size} is not the arm's ({ar.OBS_SIZE}, envs.arm_reach)"
+            )
+        self.dim = 2
+        self.outputs = 2 if state_dependent_std else 1
+        self.time_features = _check_time_features(time_features)
+        self.time_scaling = _check_time_scaling(time_scaling, "gain")
+        self.tau_floor = 1e-3
+        self.tau_index, self.amplitude_index = ar.OBS_TIME_TO_GO, ar.OBS_AMPLITUDE
+        blocks = (ar.OBS_ACTIVATION, ar.OBS_HAND_POSITION, ar.OBS_HAND_VELOCITY)
+        blocks += (ar.OBS_HAND_ACCELERATION,)
+        state = [i for block in blocks for i in range(block.start, block.stop)]
+        context = [*range(ar.OBS_JOINT_ANGLE.start, ar.OBS_JOINT_VELOCITY.stop)]
+        context += [ar.OBS_TIME_TO_GO, ar.OBS_STEP_FRACTION, ar.OBS_AMPLITUDE]
+        # the power of the time to go of each state entry (activations: none) and whether the
+        # amplitude multiplies it (the hand's errors)
+        powers = [0.0, 0.0, 3.0, 3.0, 2.0, 2.0, 1.0, 1.0]
+        self.register_buffer("state_index", th.tensor(state), persistent=False)
+        self.register_buffer("context_index", th.tensor(context), persistent=False)
+        self.register_buffer("powers", th.tensor(powers), persistent=False)
+        self.register_buffer("hand", th.tensor([p > 0 for p in powers]), persistent=False)
+        frequencies = np.pi * th.arange(1, self.time_features + 1, dtype=th.float32)
+        self.register_buffer("frequencies", frequencies, persistent=False)
+        self.n_state = len(state)
+        gains = self.dim * self.n_state
+        self.gain_rows = slice(0, gains)
+        extra = self.dim * self.outputs  # the offsets b, then the log std offsets
+        self.actor = _mlp(
+            [len(context) + 2 * self.time_features, *net_arch, gains + extra], activation
+        )
+        self.critic = _mlp([obs_size + 2 * self.time_features, *net_arch, 1], activation)
+        self.latent_dim_pi = self.dim * self.outputs
+        self.latent_dim_vf = 1
+
+    def heads(self) -> list[tuple[nn.Sequential, float]]:
+        return [(self.actor, 0.01), (self.critic, 1.0)]
+
+    def features(self, obs: th.Tensor) -> th.Tensor:
+        """(batch, obs) -> (batch, 2F): sin and cos of pi f tau, f = 1..F."""
+        phase = obs[:, self.tau_index, None] * self.frequencies
+        return th.cat([th.sin(phase), th.cos(phase)], dim=1)
+
+    def gains(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
+        """(batch, obs) -> (batch, 2, 8) gains on the state entries, then the rest (batch, ...):
+        the offsets b and (state_dependent_std) the log std offsets."""
+        features = self.features(obs) if features is None else features
+        out = self.actor(th.cat([obs[:, self.context_index], features], dim=1))
+        scale = th.where(self.hand, obs[:, self.amplitude_index, None], th.ones_like(self.powers))
+        if self.time_scaling is not None:
+            tau = th.clamp(obs[:, self.tau_index, None] + self.time_scaling, min=self.tau_floor)
+            scale = scale * tau ** (-self.powers)
+        gains = out[:, self.gain_rows].reshape(-1, self.dim, self.n_state) * scale[:, None, :]
+        return gains, out[:, self.gain_rows.stop :]
+
+    def forward_actor(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
+        gains, rest = self.gains(obs, features)
+        mean = (gains * obs[:, None, self.state_index]).sum(dim=2) + rest[:, : self.dim]
+        return th.cat([mean, rest[:, self.dim :]], dim=1)
+
+    def forward_critic(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
+        features = self.features(obs) if features is None else features
+        return self.critic(th.cat([obs, features], dim=1))
+
+    def forward(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        features = self.features(obs)
+        return self.forward_actor(obs, features), self.forward_critic(obs, features)
+
+
+class ArmGainPolicy(_HeadlessPolicy):
+    """PPO policy for the arm whose actor is a feedback law with posture- and time-varying gains
+    (:class:`ArmGainExtractor`): the arm's analogue of ``AxisSharedPolicy(actor="gain")``.
+
+    The arm is not linear, but the ``feedback`` agent's command is, to first order, linear in
+    the hand's errors and the activations with gains that depend on the posture (Jacobian, mass
+    matrix) and the time to go (Hoff & Arbib's law), plus velocity terms (Coriolis, damping) in
+    the offsets; this actor has that form. Keyword arguments as ``AxisSharedPolicy``'s, without
+    ``actor``. Observations must be the arm's own (not normalised: the gains act on them).
+    """
+
+    def _build_mlp_extractor(self) -> None:
+        self.mlp_extractor = ArmGainExtractor(
+            self.features_dim,
+            self._hidden_sizes(),
+            self.activation_fn,
+            self.state_dependent_std,
+            self.time_features,
+            self.time_scaling,
         )
 
 
