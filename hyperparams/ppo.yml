@@ -242,16 +242,19 @@ PointReach1D-v0-order4:
   learning_rate: lin_3e-5
 
 # The arm (MuJoCo, no native vector env: DummyVecEnv of gym.make copies). Its observation mixes
-# joint angles, activations and hand state, so observations are normalised too. The common
-# recipe is the anchor on the target-jump block; the variants keep 5M steps: 950-1005 s on the
-# first machine (two trainings at a time).
-MinJerk/ArmReach-TargetJump-v0: &arm
+# joint angles, activations and hand state, so the MLP recipe normalises observations too.
+# ArmReach-v0 in two stages, as the point mass: stage 1 on the registered terminal weight 100
+# (5.5M steps), stage 2 from it with the training-only weight 1000 at lin_1e-4 (2.5M).
+# Seed 0, 100 held-out episodes: stage 1 alone: jerk_ratio 1.24, 2.8 mm, success 86% (814 s);
+# stage 2: 1.38, 0.58 mm, success 100% (384 s; two or three trainings at a time); seeds 1 and 2:
+# 0.80 mm, 100%, 1.34 and 1.29 mm, 100%, 1.28 (3 seeds: jerk_ratio 1.335 +- 0.126). The registered weight
+# reaches the 5 mm bar given 5.5M steps (it was judged at 1.6M before).
+# One stage with weight 1000 for 8M steps (the policy shipped before): 1.9 mm, success 100%,
+# jerk_ratio 2.48; seed 1 86%, 5.09 (100 held-out episodes). 5.5M steps: 71%, 2.30 and 71%, 7.61.
+ArmReach-v0-stage1: &arm
   <<: *default
-  n_timesteps: !!float 5e6
-  # Training-only reward weight (the task and its metrics stay the registered ones): the
-  # registered 100 left the hand about 2 cm off after 1.6M steps; 1000 presses it to the 5 mm bar.
-  train_env_kwargs:
-    terminal_weight: 1000.0
+  env_id: MinJerk/ArmReach-v0
+  n_timesteps: !!float 5.5e6
   n_envs: 16
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 128
@@ -261,22 +264,6 @@ MinJerk/ArmReach-TargetJump-v0: &arm
   # (agents.policies.StateStdMlpPolicy) was worse here: seed 0, 5.5M steps: 5.2 mm, success 20%
   # (20 fixed episodes), jerk_ratio 3.3, against 1.5 mm, 60%, 2.3.
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0)"
-
-MinJerk/ArmReach-Perturbed-v0:
-  <<: *arm
-
-# ArmReach-v0 in two stages, as the point mass: stage 1 on the registered terminal weight 100
-# (5.5M steps), stage 2 from it with the training-only weight 1000 at lin_1e-4 (2.5M).
-# Seed 0, 100 held-out episodes: stage 1 alone: jerk_ratio 1.24, 2.8 mm, success 86% (814 s);
-# stage 2: 1.38, 0.58 mm, success 100% (384 s; two or three trainings at a time); seeds 1 and 2:
-# 0.80 mm, 100%, 1.34 and 1.29 mm, 100%, 1.28 (3 seeds: jerk_ratio 1.335 +- 0.126). The registered weight
-# reaches the 5 mm bar given 5.5M steps (it was judged at 1.6M before).
-# One stage with weight 1000 for 8M steps (the policy shipped before): 1.9 mm, success 100%,
-# jerk_ratio 2.48; seed 1 86%, 5.09 (100 held-out episodes). 5.5M steps: 71%, 2.30 and 71%, 7.61.
-ArmReach-v0-stage1:
-  <<: *arm
-  env_id: MinJerk/ArmReach-v0
-  n_timesteps: !!float 5.5e6
   train_env_kwargs: {}
 
 MinJerk/ArmReach-v0:
@@ -285,3 +272,36 @@ MinJerk/ArmReach-v0:
   critic_warmup: !!float 2e5
   n_timesteps: !!float 2.5e6
   learning_rate: lin_1e-4
+  # Training-only reward weight (the task and its metrics stay the registered ones): the
+  # registered 100 leaves the hand a few mm off; 1000 presses it to the 5 mm bar.
+  train_env_kwargs:
+    terminal_weight: 1000.0
+
+# The target-jump arm: one stage of 5M steps, training-only weight 1000, with the arm's gain
+# actor (agents.policies.ArmGainPolicy, since the fifth session of 2026-12-16: command =
+# G(posture, clock, A) [activations, hand errors] + b, the hand gains times A / 0.1 m and
+# divided by (tau + 1)^(3-k); observations not normalised, since the gains act on them).
+# Seed 0 (100 held-out episodes): 2.2 mm, success 79%, jerk_ratio 12.7, jerk cost 2.87x the
+# feedback agent's (2477 s, two trainings at a time); its misses are late jumps (jump at
+# 0.15-0.2 s: success 58%; before 0.15 s: 96%). The MLP recipe before it (shipped until then,
+# observations normalised): 33 mm, success 0, 6.85. The form holds the re-planning law:
+# regressed on the feedback agent's commands it reaches the jumped targets (tests). Tried:
+# time_scaling 0.1 (the feedback agent's gains grow about 500x over the movement): blew up
+# (3x A off, jerk_ratio ~10^4 after 550k steps).
+MinJerk/ArmReach-TargetJump-v0: &arm_gain
+  <<: *arm
+  env_id: MinJerk/ArmReach-TargetJump-v0
+  n_timesteps: !!float 5e6
+  policy: agents.policies.ArmGainPolicy
+  normalize: "{'norm_obs': False, 'norm_reward': True}"
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0, state_dependent_std=True, time_features=16, time_scaling=1.0)"
+  train_env_kwargs:
+    terminal_weight: 1000.0
+
+# Perturbed: the MLP recipe (one stage, 5M steps, training-only weight 1000).
+MinJerk/ArmReach-Perturbed-v0:
+  <<: *arm
+  env_id: MinJerk/ArmReach-Perturbed-v0
+  n_timesteps: !!float 5e6
+  train_env_kwargs:
+    terminal_weight: 1000.0
