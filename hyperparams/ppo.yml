@@ -298,10 +298,21 @@ MinJerk/ArmReach-TargetJump-v0: &arm_gain
   train_env_kwargs:
     terminal_weight: 1000.0
 
-# Perturbed: the MLP recipe (one stage, 5M steps, training-only weight 1000).
+# The perturbed arm starts from the target-jump policy (init_from; the same observation, the same
+# policy class): 200k steps of critic warm-up, then 2M steps in all at lin_5e-5 with the
+# training-only weight 3000. Seed 0 (100 held-out episodes): 1.7 mm, success 98%, jerk_ratio
+# 14.3, jerk cost 0.42x the feedback agent's (1011 s, alone for its last 700 s; plus the
+# target-jump policy's 2477 s). The target-jump policy alone on it: 2.8 mm, 70%, 16.1. Tried:
+# the same at lin_3e-4 (3M steps): weight 1000: 4.9-6.2 mm, success 10-40% at 0.9M (20
+# episodes; stopped); weight 3000: 2.5 mm, 90% at 2M (stopped); from scratch with the gain
+# actor: 70-88 mm after 1.25M steps (stopped). The MLP recipe before it (one stage, 5M
+# steps, weight 1000, shipped until then): 9.1 mm, success 15%, 9.42.
 MinJerk/ArmReach-Perturbed-v0:
-  <<: *arm
+  <<: *arm_gain
   env_id: MinJerk/ArmReach-Perturbed-v0
-  n_timesteps: !!float 5e6
+  init_from: models/ArmReach-TargetJump-v0
+  critic_warmup: !!float 2e5
+  n_timesteps: !!float 2e6
+  learning_rate: lin_5e-5
   train_env_kwargs:
-    terminal_weight: 1000.0
+    terminal_weight: 3000.0

@@ -87,11 +87,11 @@ def test_hand_gains_scale_with_the_amplitude_and_the_time_to_go(tmp_path):
     with th.no_grad():
         model = plain.policy.mlp_extractor
         ratio = model.gains(bigger)[0] / model.gains(obs)[0]
-        raw = (
-            lambda o: model.actor(  # noqa: E731
-                th.cat([o[:, model.context_index], model.features(o)], 1)
-            )[:, :16].reshape(-1, 2, 8)
-        )
+
+        def raw(o):  # the MLP's gain outputs, before the amplitude and time factors
+            inputs = th.cat([o[:, model.context_index], model.features(o)], 1)
+            return model.actor(inputs)[:, :16].reshape(-1, 2, 8)
+
         expected = 2.0 * raw(bigger) / raw(obs)
     np.testing.assert_allclose(ratio[:, :, 2:], expected[:, :, 2:], rtol=1e-4)
     np.testing.assert_allclose(ratio[:, :, :2], expected[:, :, :2] / 2.0, rtol=1e-4)
