@@ -285,7 +285,9 @@ MinJerk/ArmReach-v0:
 # feedback agent's (2477 s, two trainings at a time); its misses are late jumps (jump at
 # 0.15-0.2 s: success 58%; before 0.15 s: 96%). The MLP recipe before it (shipped until then,
 # observations normalised): 33 mm, success 0, 6.85. The form holds the re-planning law:
-# regressed on the feedback agent's commands it reaches the jumped targets (tests). Tried:
+# regressed on the feedback agent's commands it reaches the jumped targets (tests). Tried: a
+# second stage (the perturbed block's recipe on this task, from this policy): 2.0 mm, 87%, 12.8
+# (1084 s; not shipped: below the bar, and the perturbed policy starts from this one);
 # time_scaling 0.1 (the feedback agent's gains grow about 500x over the movement): blew up
 # (3x A off, jerk_ratio ~10^4 after 550k steps).
 MinJerk/ArmReach-TargetJump-v0: &arm_gain
