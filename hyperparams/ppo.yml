@@ -287,7 +287,9 @@ MinJerk/ArmReach-v0:
 # observations normalised): 33 mm, success 0, 6.85. The form holds the re-planning law:
 # regressed on the feedback agent's commands it reaches the jumped targets (tests). Tried: a
 # second stage (the perturbed block's recipe on this task, from this policy): 2.0 mm, 87%, 12.8
-# (1084 s; not shipped: below the bar, and the perturbed policy starts from this one);
+# (1084 s); the same with the training-only weight 10000: 1.3 mm, 90%, 16.8 (1006 s; not
+# shipped yet: the perturbed policy starts from this one, which must first be retrained under
+# a stage-1 preset);
 # time_scaling 0.1 (the feedback agent's gains grow about 500x over the movement): blew up
 # (3x A off, jerk_ratio ~10^4 after 550k steps).
 MinJerk/ArmReach-TargetJump-v0: &arm_gain
