@@ -76,6 +76,17 @@ def _check_log_std_min(value: float) -> float:
 ACTORS = ("mlp", "gain")
 
 
+def _clock_frequencies(count: int) -> th.Tensor:
+    """pi f for f = 1..count: the frequencies of the clock's Fourier features."""
+    return np.pi * th.arange(1, count + 1, dtype=th.float32)
+
+
+def _fourier_features(tau: th.Tensor, frequencies: th.Tensor) -> th.Tensor:
+    """(batch, 1) time to go -> (batch, 2F): sin, then cos, of each frequency times tau."""
+    phase = tau * frequencies
+    return th.cat([th.sin(phase), th.cos(phase)], dim=1)
+
+
 def _check_actor(value: str) -> str:
     if value not in ACTORS:
         raise ValueError(f"actor must be one of {ACTORS}, got {value!r}")
@@ -143,7 +154,7 @@ class AxisSharedExtractor(nn.Module):
         powers = th.arange(self.order, 0, -1, dtype=th.float32)
         self.register_buffer("powers", powers, persistent=False)
         clock_size = 2 + 2 * self.time_features
-        frequencies = np.pi * th.arange(1, self.time_features + 1, dtype=th.float32)
+        frequencies = _clock_frequencies(self.time_features)
         # not persistent: derived from time_features, and saved policies stay loadable
         self.register_buffer("frequencies", frequencies, persistent=False)
         axis_size = self.order + clock_size
@@ -171,8 +182,7 @@ class AxisSharedExtractor(nn.Module):
         """(batch, obs) -> (batch, 2 + 2F): tau and h, then sin and cos of pi f tau, f = 1..F."""
         if not self.time_features:
             return obs[:, -2:]
-        phase = obs[:, -2:-1] * self.frequencies
-        return th.cat([obs[:, -2:], th.sin(phase), th.cos(phase)], dim=1)
+        return th.cat([obs[:, -2:], _fourier_features(obs[:, -2:-1], self.frequencies)], dim=1)
 
     def blocks(self, obs: th.Tensor) -> th.Tensor:
         """(batch, obs) -> (batch, order, dim): derivative k of every axis in block k."""
@@ -228,6 +238,9 @@ class _HeadlessPolicy(ActorCriticPolicy):
     start at zero (the ``zero`` agent).
     """
 
+    #: the kind of actor (``time_scaling`` needs "gain"); AxisSharedPolicy sets its own
+    actor_kind = "gain"
+
     def __init__(
         self,
         *args: Any,
@@ -239,7 +252,7 @@ class _HeadlessPolicy(ActorCriticPolicy):
     ):
         kwargs.setdefault("activation_fn", nn.Tanh)
         self.time_features = _check_time_features(time_features)
-        self.time_scaling = _check_time_scaling(time_scaling, getattr(self, "actor_kind", "gain"))
+        self.time_scaling = _check_time_scaling(time_scaling, self.actor_kind)
         self.state_dependent_std = bool(state_dependent_std)
         self.log_std_min = _check_log_std_min(log_std_min)
         super().__init__(*args, **kwargs)
@@ -409,7 +422,7 @@ class ArmGainExtractor(nn.Module):
         self.register_buffer("context_index", th.tensor(context), persistent=False)
         self.register_buffer("powers", th.tensor(powers), persistent=False)
         self.register_buffer("hand", th.tensor([p > 0 for p in powers]), persistent=False)
-        frequencies = np.pi * th.arange(1, self.time_features + 1, dtype=th.float32)
+        frequencies = _clock_frequencies(self.time_features)
         self.register_buffer("frequencies", frequencies, persistent=False)
         self.n_state = len(state)
         gains = self.dim * self.n_state
@@ -427,12 +440,14 @@ class ArmGainExtractor(nn.Module):
 
     def features(self, obs: th.Tensor) -> th.Tensor:
         """(batch, obs) -> (batch, 2F): sin and cos of pi f tau, f = 1..F."""
-        phase = obs[:, self.tau_index, None] * self.frequencies
-        return th.cat([th.sin(phase), th.cos(phase)], dim=1)
+        return _fourier_features(obs[:, self.tau_index, None], self.frequencies)
 
-    def gains(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
-        """(batch, obs) -> (batch, 2, 8) gains on the state entries, then the rest (batch, ...):
-        the offsets b and (state_dependent_std) the log std offsets."""
+    def gains(
+        self, obs: th.Tensor, features: th.Tensor | None = None
+    ) -> tuple[th.Tensor, th.Tensor]:
+        """(batch, obs) -> the gains on the state entries (batch, 2, 8) and the rest of the
+        actor's outputs (batch, 2 [+ 2]): the offsets b, then (state_dependent_std) the log std
+        offsets."""
         features = self.features(obs) if features is None else features
         out = self.actor(th.cat([obs[:, self.context_index], features], dim=1))
         scale = th.where(self.hand, obs[:, self.amplitude_index, None], th.ones_like(self.powers))
