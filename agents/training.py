@@ -262,7 +262,8 @@ def has_native_vector_env(env_id: str) -> bool:
 def make_vec_env(
     env_id: str, num_envs: int, seed: int | None = None, env_kwargs: Mapping | None = None
 ):
-    """An SB3 VecEnv of the task: the native batched env if it has one, else a DummyVecEnv.
+    """An SB3 VecEnv of the task: the native batched env if it has one, else a DummyVecEnv
+    (``agents.vec_env.InfoDummyVecEnv``: SB3's, without the deep copy of every step's infos).
 
     Copy i is seeded with ``seed + i`` either way (the same episodes as ``gym.make(env_id)``
     reset with that seed). Episodes carry ``info["episode"]`` (return, length).
@@ -275,10 +276,14 @@ def make_vec_env(
         return make_sb3_vec_env(env_id, num_envs, seed=seed, env_kwargs=dict(env_kwargs or {}))
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 
+    from agents.vec_env import InfoDummyVecEnv
+
     # SB3 asks for render_mode="rgb_array" unless told otherwise; training never renders, and
     # an env without rendering (the point mass) refuses that mode.
     kwargs = {"render_mode": None, **dict(env_kwargs or {})}
-    return sb3_make_vec_env(env_id, n_envs=num_envs, seed=seed, env_kwargs=kwargs)
+    return sb3_make_vec_env(
+        env_id, n_envs=num_envs, seed=seed, env_kwargs=kwargs, vec_env_cls=InfoDummyVecEnv
+    )
 
 
 # ---- evaluation -------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Stable-baselines3 adapter for the native vector environment.
+"""Stable-baselines3 adapters: the native vector environment, and a lighter DummyVecEnv.
 
 SB3 does not accept Gymnasium vector environments; :class:`SB3VecEnv` presents a
 :class:`envs.point_reach_vector.PointReachVectorEnv` as an SB3 ``VecEnv`` (auto-reset in the
@@ -6,6 +6,9 @@ same step, the last observation in ``infos[i]["terminal_observation"]``), so PPO
 on thousands of copies in one process::
 
     venv = make_sb3_vec_env("MinJerk/PointReach1D-v0", num_envs=16, seed=0)
+
+Tasks without a native vector env (the arm) run in :class:`InfoDummyVecEnv`, SB3's
+``DummyVecEnv`` without its deep copy of every step's infos.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.vec_env import DummyVecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 
@@ -161,3 +165,30 @@ def make_sb3_vec_env(
     if seed is not None:
         venv.seed(seed)
     return venv
+
+
+class InfoDummyVecEnv(DummyVecEnv):
+    """SB3's ``DummyVecEnv`` returning a shallow copy of each copy's info instead of a deep one.
+
+    ``DummyVecEnv.step_wait`` deep-copies the list of infos at every step, because an env may
+    hand out the same dict twice. The suite's envs build a new info dict at every step, and
+    their episode records (``info["trajectory"]``, ``info["metrics"]``) are new, read-only
+    objects at every episode end, so the deep copy (a fifth of an arm training's time: the
+    recorded rows of every finished episode) protects nothing. Each dict is still copied, so a
+    caller that edits a returned info does not edit the buffer. Everything else, the auto-reset
+    and ``terminal_observation`` included, is ``DummyVecEnv``'s.
+    """
+
+    def step_wait(self) -> VecEnvStepReturn:
+        for i, env in enumerate(self.envs):
+            obs, self.buf_rews[i], terminated, truncated, self.buf_infos[i] = env.step(
+                self.actions[i]
+            )
+            self.buf_dones[i] = terminated or truncated
+            self.buf_infos[i]["TimeLimit.truncated"] = truncated and not terminated
+            if self.buf_dones[i]:
+                self.buf_infos[i]["terminal_observation"] = obs
+                obs, self.reset_infos[i] = env.reset()
+            self._save_obs(i, obs)
+        infos = [dict(info) for info in self.buf_infos]
+        return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), infos

@@ -147,3 +147,40 @@ def test_same_step_mode_gives_final_info_and_numpy_seeds_work():
     assert infos["final_info"]["metrics"]["endpoint_error"][0] > 0
     with pytest.raises(ValueError, match="seed must be an int"):
         vector.reset(seed="three")
+
+
+def test_info_dummy_vec_env_matches_sb3_dummy_vec_env_and_keeps_each_steps_infos():
+    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+
+    from agents.training import make_vec_env
+    from agents.vec_env import InfoDummyVecEnv
+
+    env_id = "MinJerk/ArmReach-TargetJump-v0"
+    ours = make_vec_env(env_id, 2, seed=3)
+    assert isinstance(ours, InfoDummyVecEnv)
+    theirs = sb3_make_vec_env(env_id, n_envs=2, seed=3, env_kwargs={"render_mode": None})
+    np.testing.assert_array_equal(ours.reset(), theirs.reset())
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(120, 2, 2))
+    kept = []
+    for t in range(120):
+        obs, rewards, dones, infos = ours.step(actions[t])
+        obs_b, rewards_b, dones_b, infos_b = theirs.step(actions[t])
+        np.testing.assert_array_equal(obs, obs_b)
+        np.testing.assert_array_equal(rewards, rewards_b)
+        np.testing.assert_array_equal(dones, dones_b)
+        for i in range(2):
+            assert infos[i].keys() == infos_b[i].keys()
+            assert infos[i]["reward_jerk"] == infos_b[i]["reward_jerk"]
+            if dones[i]:
+                np.testing.assert_array_equal(
+                    infos[i]["terminal_observation"], infos_b[i]["terminal_observation"]
+                )
+                assert infos[i]["metrics"]["return"] == infos_b[i]["metrics"]["return"]
+                kept.append((infos[i], dict(infos_b[i]["metrics"])))
+        infos[0]["reward_jerk"] = "edited"  # edits the returned copy, not the env's buffer
+        assert ours.buf_infos[0]["reward_jerk"] != "edited"
+    assert len(kept) == 4  # two 50-step episodes per copy
+    # the episode records of finished episodes survive the resets that followed them
+    for info, metrics in kept:
+        np.testing.assert_equal(dict(info["metrics"]), metrics)  # NaN where undefined
+        assert info["trajectory"]["pos"].shape == (51, 2)
