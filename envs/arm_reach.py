@@ -285,14 +285,15 @@ class ArmReachConfig:
             raise ValueError(f"weights must be a RewardWeights, got {self.weights!r}")
         _checks.nonnegative("position_tolerance", self.position_tolerance)
         _checks.nonnegative("speed_tolerance", self.speed_tolerance)
-        if self.target_jump:
-            _checks.interval("jump_window", self.jump_window, 0.0, 1.0)
-            _checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
+        # A variant's parameters are checked whether or not the variant is on (a bad value
+        # is a mistake either way); whether the pulse fits the duration only when it is.
+        _checks.interval("jump_window", self.jump_window, 0.0, 1.0)
+        _checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
+        _checks.positive("perturbation_force", self.perturbation_force)
+        _checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
+        _checks.positive("perturbation_ramp", self.perturbation_ramp)
+        _checks.nonnegative("perturbation_hold", self.perturbation_hold)
         if self.perturbation:
-            _checks.positive("perturbation_force", self.perturbation_force)
-            _checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
-            _checks.positive("perturbation_ramp", self.perturbation_ramp)
-            _checks.nonnegative("perturbation_hold", self.perturbation_hold)
             if self.perturbation_window[1] * dlo + self.pulse_duration > dlo + 1e-12:
                 raise ValueError(
                     "perturbation_window ends too late: the pulse must end within the "

@@ -90,19 +90,20 @@ class PointReachConfig:
         _checks.positive("action_scale", self.action_scale)
         if not isinstance(self.weights, RewardWeights):
             raise ValueError(f"weights must be a RewardWeights, got {self.weights!r}")
-        if self.target_jump:
-            if self.dim < 2:
-                raise ValueError("target_jump needs dim 2 or 3 (the target jumps sideways)")
-            _checks.interval("jump_window", self.jump_window, 0.0, 1.0)
-            _checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
-            _checks.probability("jump_probability", self.jump_probability)
+        # A variant's parameters are checked whether or not the variant is on (a bad value
+        # is a mistake either way); what depends on the rest of the config only when it is.
+        _checks.interval("jump_window", self.jump_window, 0.0, 1.0)
+        _checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
+        _checks.probability("jump_probability", self.jump_probability)
+        _checks.positive("perturbation_force", self.perturbation_force)
+        _checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
+        ramp = _checks.positive("perturbation_ramp", self.perturbation_ramp)
+        hold = _checks.nonnegative("perturbation_hold", self.perturbation_hold)
+        if self.target_jump and self.dim < 2:
+            raise ValueError("target_jump needs dim 2 or 3 (the target jumps sideways)")
         if self.perturbation:
             if self.cost_order != 3:
                 raise ValueError("perturbation needs cost_order 3 (a force pulse has finite jerk)")
-            _checks.positive("perturbation_force", self.perturbation_force)
-            _checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
-            ramp = _checks.positive("perturbation_ramp", self.perturbation_ramp)
-            hold = _checks.nonnegative("perturbation_hold", self.perturbation_hold)
             for name, value in (("perturbation_ramp", ramp), ("perturbation_hold", hold)):
                 if abs(value / h - round(value / h)) > 1e-9:
                     raise ValueError(f"{name} must be a whole number of control steps ({h} s)")

@@ -654,6 +654,11 @@ def test_random_actions_never_produce_nonfinite_values(env_id):
         ({"perturbation": True, "perturbation_force": 0.0}, "perturbation_force"),
         ({"perturbation": True, "perturbation_ramp": -0.01}, "perturbation_ramp"),
         ({"perturbation": True, "perturbation_window": (0.1, 0.95)}, "perturbation_window"),
+        # a variant's parameters are checked with the variant off too
+        ({"jump_window": (0.5, 0.2)}, "jump_window"),
+        ({"jump_angle_range_deg": (-10.0, 90.0)}, "jump_angle_range_deg"),
+        ({"perturbation_force": float("inf")}, "perturbation_force"),
+        ({"perturbation_ramp": 0.0}, "perturbation_ramp"),
         ({"render_mode": "ansi"}, "render_mode"),
         ({"width": 0}, "width"),
         ({"height": 10_000}, "height"),

@@ -231,6 +231,11 @@ def test_the_discrete_bound_on_the_seed_example_by_hand():
         ({"target_jump": True, "jump_probability": float("nan")}, "jump_probability must be"),
         ({"target_jump": True, "jump_probability": True}, "jump_probability must be a real"),
         ({"cost_order": 4, "perturbation": True}, "perturbation needs cost_order 3"),
+        # a variant's parameters are checked with the variant off too
+        ({"jump_probability": 1.5}, r"jump_probability must be in \[0, 1\]"),
+        ({"jump_window": (0.4, 0.1)}, "jump_window"),
+        ({"perturbation_force": -1.0}, "perturbation_force must be > 0"),
+        ({"perturbation_hold": float("nan")}, "perturbation_hold"),
         ({"render_mode": "human"}, "render_mode must be None"),
     ],
 )
