@@ -277,22 +277,22 @@ MinJerk/ArmReach-v0:
   train_env_kwargs:
     terminal_weight: 1000.0
 
-# The target-jump arm: one stage of 5M steps, training-only weight 1000, with the arm's gain
-# actor (agents.policies.ArmGainPolicy, since the fifth session of 2026-12-16: command =
-# G(posture, clock, A) [activations, hand errors] + b, the hand gains times A / 0.1 m and
-# divided by (tau + 1)^(3-k); observations not normalised, since the gains act on them).
-# Seed 0 (100 held-out episodes): 2.2 mm, success 79%, jerk_ratio 12.7, jerk cost 2.87x the
-# feedback agent's (2477 s, two trainings at a time); its misses are late jumps (jump at
-# 0.15-0.2 s: success 58%; before 0.15 s: 96%). The MLP recipe before it (shipped until then,
-# observations normalised): 33 mm, success 0, 6.85. The form holds the re-planning law:
-# regressed on the feedback agent's commands it reaches the jumped targets (tests). Tried: a
-# second stage (the perturbed block's recipe on this task, from this policy): 2.0 mm, 87%, 12.8
-# (1084 s); the same with the training-only weight 10000: 1.3 mm, 90%, 16.8 (1006 s; not
-# shipped yet: the perturbed policy starts from this one, which must first be retrained under
-# a stage-1 preset);
-# time_scaling 0.1 (the feedback agent's gains grow about 500x over the movement): blew up
-# (3x A off, jerk_ratio ~10^4 after 550k steps).
-MinJerk/ArmReach-TargetJump-v0: &arm_gain
+# The target-jump arm in two stages, with the arm's gain actor (agents.policies.ArmGainPolicy,
+# since the fifth session of 2026-12-16: command = G(posture, clock, A) [activations, hand
+# errors] + b, the hand gains times A / 0.1 m and divided by (tau + 1)^(3-k); observations not
+# normalised, since the gains act on them). Stage 1 (shipped as models/ArmReach-TargetJump-v0-
+# stage1): 5M steps from scratch, training-only weight 1000. Seed 0 (100 held-out episodes):
+# 2.2 mm, success 79%, jerk_ratio 12.7, jerk cost 2.87x the feedback agent's (2280 s, two
+# trainings at a time); its misses are late jumps (jump at 0.15-0.2 s: success 58%; before
+# 0.15 s: 96%). Stage 2 (since the first session of 2026-12-17): from it, 200k steps of critic
+# warm-up, then 3M steps in all at lin_5e-5 with the training-only weight 10000: 1.2 mm,
+# success 95%, jerk_ratio 19.1 (1320 s). Tried for stage 2: 2M steps, weight 10000: 1.3 mm,
+# 90%, 16.8; 2M, weight 3000: 2.0 mm, 87%, 12.8. The MLP recipe shipped before the gain actor
+# (one stage, observations normalised): 33 mm, success 0, 6.85. The form holds the re-planning
+# law: regressed on the feedback agent's commands it reaches the jumped targets (tests).
+# Tried: time_scaling 0.1 (the feedback agent's gains grow about 500x over the movement): blew
+# up (3x A off, jerk_ratio ~10^4 after 550k steps).
+ArmReach-TargetJump-v0-stage1: &arm_gain
   <<: *arm
   env_id: MinJerk/ArmReach-TargetJump-v0
   n_timesteps: !!float 5e6
@@ -302,19 +302,27 @@ MinJerk/ArmReach-TargetJump-v0: &arm_gain
   train_env_kwargs:
     terminal_weight: 1000.0
 
-# The perturbed arm starts from the target-jump policy (init_from; the same observation, the same
-# policy class): 200k steps of critic warm-up, then 2M steps in all at lin_5e-5 with the
-# training-only weight 3000. Seed 0 (100 held-out episodes): 1.7 mm, success 98%, jerk_ratio
-# 14.3, jerk cost 0.42x the feedback agent's (1011 s, alone for its last 700 s; plus the
-# target-jump policy's 2477 s). The target-jump policy alone on it: 2.8 mm, 70%, 16.1. Tried:
-# the same at lin_3e-4 (3M steps): weight 1000: 4.9-6.2 mm, success 10-40% at 0.9M (20
-# episodes; stopped); weight 3000: 2.5 mm, 90% at 2M (stopped); from scratch with the gain
-# actor: 70-88 mm after 1.25M steps (stopped). The MLP recipe before it (one stage, 5M
-# steps, weight 1000, shipped until then): 9.1 mm, success 15%, 9.42.
+MinJerk/ArmReach-TargetJump-v0:
+  <<: *arm_gain
+  init_from: models/ArmReach-TargetJump-v0-stage1
+  critic_warmup: !!float 2e5
+  n_timesteps: !!float 3e6
+  learning_rate: lin_5e-5
+  train_env_kwargs:
+    terminal_weight: 10000.0
+
+# The perturbed arm starts from the target-jump stage 1 (init_from; the same observation, the same
+# policy class): 200k steps of critic warm-up, then 2M steps in all at lin_5e-5 with the training-
+# only weight 3000. Seed 0 (100 held-out episodes): 1.7 mm, success 98%, jerk_ratio 14.3, jerk
+# cost 0.42x the feedback agent's (806 s; plus the target-jump stage 1's 2280 s). That stage 1
+# alone on it: 2.8 mm, 70%, 16.1. Tried: the same at lin_3e-4 (3M steps): weight 1000: 4.9-6.2 mm,
+# success 10-40% at 0.9M (20 episodes; stopped); weight 3000: 2.5 mm, 90% at 2M (stopped); from
+# scratch with the gain actor: 70-88 mm after 1.25M steps (stopped). The MLP recipe before it (one
+# stage, 5M steps, weight 1000, shipped until then): 9.1 mm, success 15%, 9.42.
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm_gain
   env_id: MinJerk/ArmReach-Perturbed-v0
-  init_from: models/ArmReach-TargetJump-v0
+  init_from: models/ArmReach-TargetJump-v0-stage1
   critic_warmup: !!float 2e5
   n_timesteps: !!float 2e6
   learning_rate: lin_5e-5

@@ -23,7 +23,7 @@ hyperparams:
   env_id: MinJerk/ArmReach-Perturbed-v0
   train_env_kwargs:
     terminal_weight: 3000.0
-  init_from: models/ArmReach-TargetJump-v0
+  init_from: models/ArmReach-TargetJump-v0-stage1
   critic_warmup: 200000.0
 run:
   eval_freq: 50000

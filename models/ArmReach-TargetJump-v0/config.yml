@@ -1,11 +1,11 @@
 env_id: MinJerk/ArmReach-TargetJump-v0
 preset: MinJerk/ArmReach-TargetJump-v0
 seed: 0
-n_timesteps: 5000000
+n_timesteps: 3000000
 env_kwargs: {}
 hyperparams:
   policy: agents.policies.ArmGainPolicy
-  n_timesteps: 5000000.0
+  n_timesteps: 3000000.0
   n_envs: 16
   normalize: '{''norm_obs'': False, ''norm_reward'': True}'
   n_steps: 128
@@ -13,7 +13,7 @@ hyperparams:
   n_epochs: 10
   gamma: 1.0
   gae_lambda: 0.98
-  learning_rate: lin_5e-4
+  learning_rate: lin_5e-5
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
@@ -22,7 +22,9 @@ hyperparams:
     state_dependent_std=True, time_features=16, time_scaling=1.0)
   env_id: MinJerk/ArmReach-TargetJump-v0
   train_env_kwargs:
-    terminal_weight: 1000.0
+    terminal_weight: 10000.0
+  init_from: models/ArmReach-TargetJump-v0-stage1
+  critic_warmup: 200000.0
 run:
   eval_freq: 50000
   eval_episodes: 20
