@@ -8,7 +8,8 @@ A run folder (``scripts/train.py --out DIR``) holds::
     command.txt          the command line; git_revision.txt: ``git describe``-like revision
     curve.csv            periodic deterministic evaluation: steps, jerk_ratio, endpoint_error,
                          success, return, ... (medians of the episodes; success, return: means)
-    training.json        steps done, wall time, steps per second, finished or interrupted
+    training.json        steps done, wall time, steps per second, finished or interrupted,
+                         and the machine (CPU, cores, torch's kernel set and threads, versions)
     evaluation.json      the benchmark bars on held-out episodes (:func:`evaluate_bars`)
     checkpoints/step_N/  model.zip + vecnormalize.pkl every ``checkpoint_freq`` steps (and on
                          Ctrl-C / SIGTERM), each a loadable run folder for ``agents.make``
@@ -134,6 +135,48 @@ def git_revision() -> str:
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
     return commit + ("+dirty" if dirty else "")
+
+
+def machine_info() -> dict[str, Any]:
+    """What a run's timing and its bits depend on: the CPU, torch's kernels and the versions.
+
+    The same seed gives the same policy on one machine; another CPU (another SIMD kernel set)
+    gives other float rounding and, after enough updates, another, similar policy; and the
+    wall time differs by the machine's speed (docs/training.md, "Results").
+    """
+    import platform
+
+    import gymnasium
+    import stable_baselines3
+    import torch
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as file:
+            cpu = next(
+                (line.split(":", 1)[1].strip() for line in file if line.startswith("model name")),
+                cpu,
+            )
+    except OSError:
+        pass
+    try:
+        import mujoco
+
+        mujoco_version = mujoco.__version__
+    except ImportError:  # the point mass needs no MuJoCo
+        mujoco_version = None
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "torch_threads": torch.get_num_threads(),
+        "python": platform.python_version(),
+        "torch": torch.__version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "gymnasium": gymnasium.__version__,
+        "mujoco": mujoco_version,
+        "numpy": np.__version__,
+    }
 
 
 # ---- hyperparameters --------------------------------------------------------------------------
@@ -640,6 +683,14 @@ class TrainingRun:
         self.venv = None
         self._wall_before = 0.0  # wall time of earlier sessions of a resumed run
         self._t0 = time.time()
+        self._machine: dict[str, Any] | None = None
+
+    @property
+    def machine(self) -> dict[str, Any]:
+        """``machine_info()``, read once, after ``build`` has set torch's threads."""
+        if self._machine is None:
+            self._machine = machine_info()
+        return self._machine
 
     # -- folder ----------------------------------------------------------------------------------
 
@@ -735,6 +786,7 @@ class TrainingRun:
                 "finished": finished,
                 "interrupted": interrupted,
                 "git_revision": git_revision(),
+                "machine": self.machine,
             },
         )
 

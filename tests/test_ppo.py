@@ -4,6 +4,7 @@ shipped reference policies (each must reach its endpoint-error bar on 20 fixed e
 from __future__ import annotations
 
 import json
+import os
 import pickle
 import signal
 import subprocess
@@ -145,7 +146,11 @@ def test_tiny_training_run_saves_loads_and_evaluates(tmp_path):
     curve = training.read_curve(run / "curve.csv")
     assert list(curve[0])[:5] == ["steps", "jerk_ratio", "endpoint_error", "success", "return"]
     assert int(curve[-1]["steps"]) == 512
-    assert json.loads((run / "training.json").read_text())["finished"] is True
+    info = json.loads((run / "training.json").read_text())
+    assert info["finished"] is True
+    # the machine the timing and the bits belong to
+    assert info["machine"]["torch"] == torch.__version__ and info["machine"]["torch_threads"] == 1
+    assert info["machine"]["cores"] == os.cpu_count() and info["machine"]["cpu"]
     assert not [p for p in run.rglob(".*tmp*")]  # no temp file left behind
     env = gym.make("MinJerk/PointReach1D-v0")
     agent = agents.make("ppo", env, model=run)
