@@ -173,10 +173,11 @@ class InfoDummyVecEnv(DummyVecEnv):
     ``DummyVecEnv.step_wait`` deep-copies the list of infos at every step, because an env may
     hand out the same dict twice. The suite's envs build a new info dict at every step, and
     their episode records (``info["trajectory"]``, ``info["metrics"]``) are new, read-only
-    objects at every episode end, so the deep copy (a fifth of an arm training's time: the
-    recorded rows of every finished episode) protects nothing. Each dict is still copied, so a
-    caller that edits a returned info does not edit the buffer. Everything else, the auto-reset
-    and ``terminal_observation`` included, is ``DummyVecEnv``'s.
+    objects at every episode end, so the deep copy (about a tenth of an arm training's wall
+    time, mostly the recorded rows of every finished episode) protects nothing. An env added to
+    the suite that reuses a nested object of its info across steps would need SB3's class.
+    Each dict is still copied, so a caller that edits a returned info does not edit the buffer.
+    Everything else, the auto-reset and ``terminal_observation`` included, is ``DummyVecEnv``'s.
     """
 
     def step_wait(self) -> VecEnvStepReturn:
