@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import functools
 import io
 import json
 import math
@@ -147,6 +148,7 @@ def machine_info() -> dict[str, Any]:
     import platform
 
     import gymnasium
+    import mujoco
     import stable_baselines3
     import torch
 
@@ -159,12 +161,6 @@ def machine_info() -> dict[str, Any]:
             )
     except OSError:
         pass
-    try:
-        import mujoco
-
-        mujoco_version = mujoco.__version__
-    except ImportError:  # the point mass needs no MuJoCo
-        mujoco_version = None
     return {
         "cpu": cpu,
         "cores": os.cpu_count(),
@@ -174,7 +170,7 @@ def machine_info() -> dict[str, Any]:
         "torch": torch.__version__,
         "stable_baselines3": stable_baselines3.__version__,
         "gymnasium": gymnasium.__version__,
-        "mujoco": mujoco_version,
+        "mujoco": mujoco.__version__,
         "numpy": np.__version__,
     }
 
@@ -683,14 +679,11 @@ class TrainingRun:
         self.venv = None
         self._wall_before = 0.0  # wall time of earlier sessions of a resumed run
         self._t0 = time.time()
-        self._machine: dict[str, Any] | None = None
 
-    @property
+    @functools.cached_property
     def machine(self) -> dict[str, Any]:
         """``machine_info()``, read once, after ``build`` has set torch's threads."""
-        if self._machine is None:
-            self._machine = machine_info()
-        return self._machine
+        return machine_info()
 
     # -- folder ----------------------------------------------------------------------------------
 
