@@ -286,7 +286,7 @@ MinJerk/ArmReach-v0:
 # trainings at a time); its misses are late jumps (jump at 0.15-0.2 s: success 58%; before
 # 0.15 s: 96%). Stage 2 (since the first session of 2026-12-17): from it, 200k steps of critic
 # warm-up, then 3M steps in all at lin_5e-5 with the training-only weight 10000: 1.2 mm,
-# success 95%, jerk_ratio 19.1 (1320 s). Tried for stage 2: 2M steps, weight 10000: 1.3 mm,
+# success 95%, jerk_ratio 19.1 (1260 s). Tried for stage 2: 2M steps, weight 10000: 1.3 mm,
 # 90%, 16.8; 2M, weight 3000: 2.0 mm, 87%, 12.8. The MLP recipe shipped before the gain actor
 # (one stage, observations normalised): 33 mm, success 0, 6.85. The form holds the re-planning
 # law: regressed on the feedback agent's commands it reaches the jumped targets (tests).
