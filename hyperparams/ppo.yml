@@ -286,7 +286,7 @@ MinJerk/ArmReach-v0:
 # trainings at a time); its misses are late jumps (jump at 0.15-0.2 s: success 58%; before
 # 0.15 s: 96%). Stage 2 (since the first session of 2026-12-17): from it, 200k steps of critic
 # warm-up, then 3M steps in all at lin_5e-5 with the training-only weight 10000: 1.2 mm,
-# success 95%, jerk_ratio 19.1 (1260 s). Tried for stage 2: 2M steps, weight 10000: 1.3 mm,
+# success 95%, jerk_ratio 19.1 (1260 s); seeds 1, 2 (each from its own stage 1): 90%, 92%. Tried for stage 2: 2M steps, weight 10000: 1.3 mm,
 # 90%, 16.8; 2M, weight 3000: 2.0 mm, 87%, 12.8. The MLP recipe shipped before the gain actor
 # (one stage, observations normalised): 33 mm, success 0, 6.85. The form holds the re-planning
 # law: regressed on the feedback agent's commands it reaches the jumped targets (tests).
@@ -319,6 +319,9 @@ MinJerk/ArmReach-TargetJump-v0:
 # success 10-40% at 0.9M (20 episodes; stopped); weight 3000: 2.5 mm, 90% at 2M (stopped); from
 # scratch with the gain actor: 70-88 mm after 1.25M steps (stopped). The MLP recipe before it (one
 # stage, 5M steps, weight 1000, shipped until then): 9.1 mm, success 15%, 9.42.
+# Seeds 1, 2 (2026-12-17, each from its own stage 1): 80% and 66% (below the bar; late pushes).
+# Tried on seeds 0 and 1 (not adopted): weight 10000: 100%, 76%; 3M steps: 100%, 82%; from the
+# target-jump stage 2 (init_from models/ArmReach-TargetJump-v0): 92%, 92%, and 79% on seed 2.
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm_gain
   env_id: MinJerk/ArmReach-Perturbed-v0
