@@ -27,6 +27,7 @@ registered ones).
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import csv
 import functools
@@ -40,6 +41,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -647,6 +649,46 @@ def _callbacks():
     return MetricsEvalCallback, CheckpointCallback, CriticWarmupCallback
 
 
+class _StopRequest:
+    """A stop asked for by a signal: the first sets ``requested`` (a callback then ends SB3's
+    ``learn`` at the next step), a second raises ``KeyboardInterrupt``."""
+
+    def __init__(self) -> None:
+        self.requested = False
+
+    def _handle(self, signum, frame) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+        print("stopping at the next step (again to stop now)", file=sys.stderr, flush=True)
+
+    @contextlib.contextmanager
+    def handling(self, *signums: int):
+        """Install the handler for ``signums`` (main thread only; elsewhere a no-op)."""
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+        previous = {signum: signal.getsignal(signum) for signum in signums}
+        for signum in signums:
+            signal.signal(signum, self._handle)
+        try:
+            yield
+        finally:
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
+
+    def callback(self):
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        request = self
+
+        class StopOnRequest(BaseCallback):
+            def _on_step(self) -> bool:
+                return not request.requested
+
+        return StopOnRequest()
+
+
 #: Parameters of the actor (the mean action and its noise) in SB3's and this project's policies.
 ACTOR_PARAMETER_PREFIXES = ("mlp_extractor.actor.", "mlp_extractor.policy_net.", "action_net.")
 
@@ -848,28 +890,30 @@ class TrainingRun:
         callback_list = [eval_cb, ckpt_cb_cls(self, checkpoint_freq)]
         if self.hyperparams.get("critic_warmup"):
             callback_list.append(warmup_cb_cls(int(float(self.hyperparams["critic_warmup"]))))
+        # Ctrl-C (SIGINT) or SIGTERM (kill, a scheduler's time limit) asks training to stop at
+        # the next environment step, between updates, so the checkpoint never holds a
+        # half-done update and no library is interrupted mid-call; a second signal stops at
+        # once (KeyboardInterrupt wherever the program is).
+        stop = _StopRequest()
+        callback_list.append(stop.callback())
         callbacks = CallbackList(callback_list)
         remaining = self.total_timesteps - self.model.num_timesteps
-        previous = signal.getsignal(signal.SIGTERM)
-
-        def terminate(signum, frame):  # SIGTERM (kill, a scheduler's time limit) = Ctrl-C
-            raise KeyboardInterrupt
-
-        signal.signal(signal.SIGTERM, terminate)
         interrupted = False
         try:
-            if remaining > 0:
-                self.model.learn(
-                    remaining,
-                    callback=callbacks,
-                    reset_num_timesteps=self.model.num_timesteps == 0,
-                    tb_log_name="PPO",
-                    progress_bar=progress_bar,
-                )
+            with stop.handling(signal.SIGINT, signal.SIGTERM):
+                if remaining > 0:
+                    self.model.learn(
+                        remaining,
+                        callback=callbacks,
+                        reset_num_timesteps=self.model.num_timesteps == 0,
+                        tb_log_name="PPO",
+                        progress_bar=progress_bar,
+                    )
         except KeyboardInterrupt:
             interrupted = True
-        finally:
-            signal.signal(signal.SIGTERM, previous)
+        interrupted = interrupted or (
+            stop.requested and self.model.num_timesteps < self.total_timesteps
+        )
         if interrupted:
             path = self.save_checkpoint()
             self.write_training_json(finished=False, interrupted=True)

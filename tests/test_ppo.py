@@ -224,6 +224,21 @@ def test_resume_continues_from_checkpoint_with_its_statistics(tmp_path):
     assert len((run / "command.txt").read_text().splitlines()) == 2
 
 
+def test_a_signal_asks_training_to_stop_and_a_second_stops_at_once():
+    stop = training._StopRequest()
+    before = signal.getsignal(signal.SIGINT)
+    with stop.handling(signal.SIGINT, signal.SIGTERM):
+        assert signal.getsignal(signal.SIGTERM) == stop._handle
+        callback = stop.callback()
+        assert callback._on_step()  # training goes on until a signal comes
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.01)  # Python runs the handler between bytecodes
+        assert stop.requested and not callback._on_step()
+        with pytest.raises(KeyboardInterrupt):
+            stop._handle(signal.SIGINT, None)
+    assert signal.getsignal(signal.SIGINT) == before  # handlers restored
+
+
 @pytest.mark.slow
 def test_ctrl_c_leaves_a_loadable_checkpoint_and_resume_finishes(tmp_path):
     out = tmp_path / "interrupted"
@@ -254,6 +269,7 @@ def test_ctrl_c_leaves_a_loadable_checkpoint_and_resume_finishes(tmp_path):
     time.sleep(1.0)
     process.send_signal(signal.SIGINT)
     assert process.wait(timeout=60) == 130, process.stdout.read().decode()
+    assert "stopping at the next step" in process.stdout.read().decode()  # not mid-update
     assert not (out / "model.zip").exists()
     agent = agents.make("ppo", "MinJerk/PointReach1D-v0", model=out)  # its latest checkpoint
     stopped = json.loads((out / "training.json").read_text())
