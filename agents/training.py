@@ -660,7 +660,9 @@ class _StopRequest:
         if self.requested:
             raise KeyboardInterrupt
         self.requested = True
-        print("stopping at the next step (again to stop now)", file=sys.stderr, flush=True)
+        # os.write, not print: the signal may come while the program writes to stderr (the
+        # progress bar), and a buffered stream refuses a reentrant write
+        os.write(2, b"stopping at the next step (again to stop now)\n")
 
     @contextlib.contextmanager
     def handling(self, *signums: int):
