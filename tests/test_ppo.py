@@ -262,7 +262,14 @@ def test_ctrl_c_leaves_a_loadable_checkpoint_and_resume_finishes(tmp_path):
         "--checkpoint-freq",
         "100000000",
     ]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    # started with SIGINT ignored, as a shell's background job (`train.py &`) is: Python then
+    # raises no KeyboardInterrupt, so the run must install its own handler
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )
     deadline = time.time() + 60
     while not (out / "curve.csv").exists() and time.time() < deadline:
         time.sleep(0.2)
