@@ -646,12 +646,22 @@ def _callbacks():
         def _on_step(self) -> bool:
             return True
 
-    return MetricsEvalCallback, CheckpointCallback, CriticWarmupCallback
+    class StopOnRequestCallback(BaseCallback):
+        """Ends training at the next step once ``stop`` (a ``_StopRequest``) is requested."""
+
+        def __init__(self, stop: _StopRequest):
+            super().__init__()
+            self.stop = stop
+
+        def _on_step(self) -> bool:
+            return not self.stop.requested
+
+    return MetricsEvalCallback, CheckpointCallback, CriticWarmupCallback, StopOnRequestCallback
 
 
 class _StopRequest:
-    """A stop asked for by a signal: the first sets ``requested`` (a callback then ends SB3's
-    ``learn`` at the next step), a second raises ``KeyboardInterrupt``."""
+    """A stop asked for by a signal: the first sets ``requested`` (``StopOnRequestCallback`` then
+    ends SB3's ``learn`` at the next step), a second raises ``KeyboardInterrupt``."""
 
     def __init__(self) -> None:
         self.requested = False
@@ -678,17 +688,6 @@ class _StopRequest:
         finally:
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
-
-    def callback(self):
-        from stable_baselines3.common.callbacks import BaseCallback
-
-        request = self
-
-        class StopOnRequest(BaseCallback):
-            def _on_step(self) -> bool:
-                return not request.requested
-
-        return StopOnRequest()
 
 
 #: Parameters of the actor (the mean action and its noise) in SB3's and this project's policies.
@@ -887,7 +886,7 @@ class TrainingRun:
         """Train to ``total_timesteps``; True if finished, False if interrupted (Ctrl-C/TERM)."""
         from stable_baselines3.common.callbacks import CallbackList
 
-        eval_cb_cls, ckpt_cb_cls, warmup_cb_cls = _callbacks()
+        eval_cb_cls, ckpt_cb_cls, warmup_cb_cls, stop_cb_cls = _callbacks()
         eval_cb = eval_cb_cls(self, eval_freq, eval_episodes)
         callback_list = [eval_cb, ckpt_cb_cls(self, checkpoint_freq)]
         if self.hyperparams.get("critic_warmup"):
@@ -897,7 +896,7 @@ class TrainingRun:
         # half-done update and no library is interrupted mid-call; a second signal stops at
         # once (KeyboardInterrupt wherever the program is).
         stop = _StopRequest()
-        callback_list.append(stop.callback())
+        callback_list.append(stop_cb_cls(stop))
         callbacks = CallbackList(callback_list)
         remaining = self.total_timesteps - self.model.num_timesteps
         interrupted = False

@@ -229,7 +229,7 @@ def test_a_signal_asks_training_to_stop_and_a_second_stops_at_once():
     before = signal.getsignal(signal.SIGINT)
     with stop.handling(signal.SIGINT, signal.SIGTERM):
         assert signal.getsignal(signal.SIGTERM) == stop._handle
-        callback = stop.callback()
+        callback = training._callbacks()[-1](stop)  # StopOnRequestCallback
         assert callback._on_step()  # training goes on until a signal comes
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(0.01)  # Python runs the handler between bytecodes
