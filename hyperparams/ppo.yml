@@ -47,16 +47,25 @@ default: &default
 # 1.3%, 1.9% of A; stage 2 1.040, 1.060, 1.077 J* at 0.21%, 0.12%, 0.18%, success 100% each.
 # Before it 1-D used SB3's MlpPolicy (12M + 3M steps: seed 0 1.051, 0.09%; seed 2 1.414, 2.4%,
 # success 46%: its stage 1 had not converged, 5.3% of A at 1.36 J*).
-# 2-D keeps the gain actor without the time scaling and a 12M-step stage 1: seed 0 stage 1
-# 1.053, 1.6%; stage 2 1.0998, 0.018%, success 100% (seeds 1, 2: 1.088, 1.038). The 1-D recipe
-# (time scaling, 6M + 3M) was tried on 2-D and not adopted: seed 0 1.016, 2.3% after stage 1 and
-# 1.074, 0.20%, 100% after stage 2, and seed 2 1.025, 2.2% and 1.067, 0.23%, but seed 1 1.072,
-# 3.0% and 1.140, 0.27% (above the 1.10 bar; stage 2 with a training-only weight 300 instead: 1.11 at 1.4% after 1.5M steps,
-# stopped); a shorter one (4M + 2.5M): stage 1 1.082, stage 2 1.114 after 1.5M (stopped).
+# 2-D trained on its own before (the policies shipped until the third session of 2026-12-17):
+# the gain actor without the time scaling, stage 1 of 12M steps (weight 100), stage 2 of 3M at
+# lin_1e-4: seed 0 stage 1 1.053, 1.6%; stage 2 1.0998, 0.018%, success 100% (seeds 1, 2: 1.088,
+# 1.038); 3-D from it (critic warm-up 1M, 4M steps at lin_5e-5, 256 copies, batch 8000): 1.097,
+# 0.064%. The 1-D recipe (time scaling, 6M + 3M) trained on 2-D itself was not adopted: seed 0
+# 1.016, 2.3% after stage 1 and 1.074, 0.20%, 100% after stage 2, and seed 2 1.025, 2.2% and
+# 1.067, 0.23%, but seed 1 1.072, 3.0% and 1.140, 0.27% (above the 1.10 bar; stage 2 with a
+# training-only weight 300 instead: 1.11 at 1.4% after 1.5M steps, stopped); a shorter one
+# (4M + 2.5M): stage 1 1.082, stage 2 1.114 after 1.5M (stopped). Trained on 2-D, each axis
+# meets a range of start fractions, and PPO fits the gains along all of them; trained on 1-D it
+# fits the one reach that every axis scales.
 # Tried before: the MLP actor (12M steps, one stage, the first shipped policy): 1.74, 0.26%,
 # success 95%; the MLP actor in two stages (8M + 3M): 1.14, 1.9%, success 29%; the gain actor
 # with an 8M-step stage 1: 1.18, 0.12%, success 100%; the gain actor without the Fourier
 # features, one stage, 12M: 2-D 2.95, 1-D 2.41 (the learned gains are nearly constant in time).
+# 3-D with the first (MLP-actor) 2-D policy: from scratch, 10M steps (20 min) stalled at 1.8%
+# error, success 6%; the 2-D policy alone got 0.38%, 88%; fine-tuning at lin_3e-4 undid it
+# within 250k steps (2.2% error; 10% without the critic warm-up); 256 copies and batch 8000:
+# 0.37%, 88%, 1.99 J* (213 s).
 PointReach1D-v0-stage1:
   <<: *default
   env_id: MinJerk/PointReach1D-v0
@@ -75,41 +84,28 @@ MinJerk/PointReach1D-v0: &axes
   n_timesteps: !!float 3e6
   learning_rate: lin_1e-4
 
+# 2-D and 3-D are the 1-D policy (since the third session of 2026-12-17). The axis-shared gain
+# actor is one linear law per axis, and each axis of a 2-D or 3-D reach starts at rest at its
+# own fraction f of the amplitude (sum of f^2 = 1): it moves as the 1-D reach scaled by f, its
+# jerk cost is f^2 times the 1-D one, so the reach costs the 1-D jerk_ratio exactly. The shipped
+# 1-D policy run unchanged (100 held-out episodes, seed 0): 2-D and 3-D 1.0399889 J*, 0.21% of A,
+# success 100%, the 1-D figures to 7 digits. The stage fits only a critic to the new
+# observation (critic_warmup above n_timesteps: the actor never learns), so the folder is a full
+# run to fine-tune from. The 1-D policy costs 6M + 3M steps, against 12M + 3M for the 2-D
+# recipe it replaces (gain actor without time scaling, stage 1 at weight 100, stage 2 at
+# lin_1e-4: 2-D 1.0998, 0.018%, success 100%, seeds 1, 2: 1.088, 1.038) and 4M more for 3-D
+# (from that 2-D policy, lin_5e-5, 256 copies: 1.097, 0.064%).
 MinJerk/PointReach2D-v0:
   <<: *axes
-  policy_kwargs: &unscaled_policy "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16)"
-  init_from: models/PointReach2D-v0-stage1
+  init_from: models/PointReach1D-v0
+  critic_warmup: !!float 1e6
+  n_timesteps: !!float 5e5
 
-PointReach2D-v0-stage1:
-  <<: *default
-  env_id: MinJerk/PointReach2D-v0
-  policy: agents.policies.AxisSharedPolicy
-  policy_kwargs: *unscaled_policy
-  train_env_kwargs:
-    terminal_weight: 100.0
-
-# 3-D: the axis-shared policy does not depend on the number of axes, so 3-D starts from the
-# shipped 2-D policy (init_from: actor, per-axis critic, log std and reward scale; of the
-# whole-observation critic only the first-layer weights start fresh, since its input size
-# differs), lets only the critic learn for 1M steps (critic_warmup), then fine-tunes with a
-# small learning rate, 256 copies and batch 8000.
-# Seed 0 (100 held-out episodes): jerk_ratio 1.097, error 0.064% of A, success 100%, 484 s
-# (the gain 2-D policy alone moves the same: 1.0998 at the start of the fine-tune). Tried (third
-# session of 2026-12-16): stage 2 of the time-scaled recipe in 3-D from its 2-D stage 1 (3M
-# steps): 1.063, 0.74%, success 100% (not adopted with that 2-D recipe).
-# With the first (MLP-actor) 2-D policy: from scratch, 10M steps (20 min) stalled at 1.8%
-# error, success 6%; the 2-D policy alone got 0.38%, 88%; fine-tuning at lin_3e-4 undid it
-# within 250k steps (2.2% error; 10% without the critic warm-up); 256 copies and batch 8000:
-# 0.37%, 88%, 1.99 J* (213 s); 64 copies: 0.43%, 85%, 434 s.
 MinJerk/PointReach3D-v0:
   <<: *axes
-  policy_kwargs: *unscaled_policy
-  init_from: models/PointReach2D-v0
+  init_from: models/PointReach1D-v0
   critic_warmup: !!float 1e6
-  n_timesteps: !!float 4e6
-  learning_rate: lin_5e-5
-  n_envs: 256
-  batch_size: 8000
+  n_timesteps: !!float 5e5
 
 # The target-jump task trains in two stages from scratch, with the gain actor's gains divided by
 # powers of the time to go (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff & Arbib's

@@ -348,7 +348,6 @@ SHORT_OF_THE_BAR = {
     # Training stages: trained with terminal_weight 100, whose optimum stops about 1% short;
     # the shipped policy of the task starts from them.
     "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.5% of A",
-    "PointReach2D-v0-stage1": "stage 1 (terminal_weight 100): 1.6% of A",
     "PointReach1D-v0-order4-stage1": "stage 1 of order 4 (terminal_weight 100): 1.5% of A",
     "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 300): 2.1% of A",
     "PointReach2D-Perturbed-v0-stage1": "stage 1 (terminal_weight 100): 2.3% of A",
@@ -379,6 +378,22 @@ def test_shipped_policy_reaches_its_endpoint_error_bar(folder):
         assert np.median(error) <= ARM_ERROR_BAR_M
     else:
         assert np.median(error / amplitude) <= POINT_RELATIVE_ERROR_BAR
+
+
+@pytest.mark.parametrize("env_id", ["MinJerk/PointReach2D-v0", "MinJerk/PointReach3D-v0"])
+def test_shipped_multi_axis_policy_moves_every_axis_as_the_1d_policy(env_id):
+    """The 2-D and 3-D reference policies are the 1-D one (hyperparams/ppo.yml): a linear law
+    shared by the axes moves each axis as the 1-D reach scaled by its share of the amplitude,
+    so every episode has the 1-D policy's jerk_ratio and relative endpoint error."""
+    one_d = PPOAgent.load(default_model_dir("MinJerk/PointReach1D-v0"))
+    reference = training.run_episodes(one_d, one_d.env_id, 1, 1_000_000, one_d.env_kwargs)[0]
+    agent = PPOAgent.load(default_model_dir(env_id))
+    records = training.run_episodes(agent, env_id, 5, 1_000_000, agent.env_kwargs)
+    for record in records:
+        assert record["jerk_ratio"] == pytest.approx(reference["jerk_ratio"], rel=1e-5)
+        assert record["endpoint_error"] / record["amplitude"] == pytest.approx(
+            reference["endpoint_error"] / reference["amplitude"], rel=1e-3
+        )
 
 
 @pytest.mark.parametrize("folder", shipped(), ids=lambda p: p.name)

@@ -1,11 +1,11 @@
 env_id: MinJerk/PointReach2D-v0
 preset: MinJerk/PointReach2D-v0
 seed: 0
-n_timesteps: 3000000
+n_timesteps: 500000
 env_kwargs: {}
 hyperparams:
   policy: agents.policies.AxisSharedPolicy
-  n_timesteps: 3000000.0
+  n_timesteps: 500000.0
   n_envs: 64
   normalize: '{''norm_obs'': False, ''norm_reward'': True}'
   n_steps: 125
@@ -19,9 +19,9 @@ hyperparams:
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0,
-    state_dependent_std=True, actor='gain', time_features=16)
-  init_from: models/PointReach2D-v0-stage1
-  critic_warmup: 500000.0
+    state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)
+  init_from: models/PointReach1D-v0
+  critic_warmup: 1000000.0
   env_id: MinJerk/PointReach2D-v0
 run:
   eval_freq: 250000
