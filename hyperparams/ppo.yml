@@ -156,17 +156,29 @@ PointReach2D-TargetJump-v0-stage1:
   train_env_kwargs:
     terminal_weight: 300.0
 
-# The perturbed task trains as the target-jump task did before its stage 1 weight went to 300,
-# its stage 2 rate to lin_3e-4 and its stage 2 weight to 10000: two stages from scratch with
-# the time-scaled gain actor (stage 1: 8M steps, training-only weight 100; stage 2: 3M at
-# lin_1e-4 after 500k of critic warm-up, training-only weight 3000). Seed 0 (100 held-out episodes): error 0.27% of A, success 95%,
-# jerk cost 1.09x the feedback agent's (stage 1: 2.3%, 1.03x).
-# Before it (the policy shipped until 2026-12-16): the then-shipped gain 2-D policy (no time scaling),
-# its commands rescaled to the larger action unit (action_scale 4 against 2: warm_start calls
-# scale_actions), fine-tuned with 256 copies, batch 8000, lin_5e-5, 6M steps after 1M of critic
-# warm-up: 0.53%, success 80% (alone, rescaled: 0.58%, 83%); its misses were short reaches,
-# where the fixed 1 N push is a larger part of the movement. Tried on it (stopped, worse):
-# training-only weight 10000 (81-85% periodic through 4.75M steps); a fine-tune on short
+# The perturbed task starts from the 1-D policy (since the third session of 2026-12-17; its
+# commands rescaled to the task's action unit, action_scale 4 against 2: warm_start calls
+# scale_actions), fits a critic for 500k steps, then fine-tunes at lin_2e-5 with 256 copies and
+# batch 8000 (32000 steps per update) and a training-only terminal weight 3000, 1.5M steps in
+# all (111 s). Seed 0 (100 held-out episodes): error 0.43% of A, success 93%, jerk cost 1.01x the
+# feedback agent's. The 1-D policy unchanged already gets 0.45%, 90%, 1.01x (its misses are
+# short reaches, 1.0-1.6% of A off: the fixed 1 N push is a larger part of a short movement).
+# Over 300 episodes (held-out seeds 1000000 + j, the benchmark's 0 + j and 2000000 + j) every
+# candidate lies near 90%: this recipe 91.3%, the 1-D policy unchanged 89.7%, the policy it
+# replaces 90.7%.
+# Fine-tunes from the 1-D policy tried (seed 0; held-out, then 300-episode success): lin_1e-4
+# with 64 copies (1.5M steps): the periodic success fell from 91% to 65-72% at the first actor
+# updates (stopped); lin_5e-5, 256 copies, weight 10000 (2.5M): 87-89% periodic (stopped);
+# lin_3e-5, 256 copies, weight 3000, 2M: 91%, 92.7%, 1.02x (184 s); lin_2e-5, weight 10000: 92%,
+# 91.3%, 1.01x (185 s).
+# Replaced (shipped until then): two stages from scratch with the time-scaled gain actor (stage
+# 1: 8M steps, training-only weight 100; stage 2: 3M at lin_1e-4 after 500k of critic warm-up,
+# training-only weight 3000): error 0.27% of A, success 95%, jerk cost 1.09x the feedback
+# agent's (stage 1: 2.3%, 1.03x), 1206 + 448 s.
+# Before it (the policy shipped until 2026-12-16): the then-shipped gain 2-D policy (no time
+# scaling), rescaled, fine-tuned with 256 copies, batch 8000, lin_5e-5, 6M steps after 1M of
+# critic warm-up: 0.53%, success 80% (alone, rescaled: 0.58%, 83%). Tried on it (stopped,
+# worse): training-only weight 10000 (81-85% periodic through 4.75M steps); a fine-tune on short
 # reaches only (amplitude_range (0.05, 0.15)): 68% at lin_5e-5, 16% at lin_1e-4.
 # With the first (MLP-actor) 2-D policy: from scratch (seed 0) it learned slowly (15% error
 # after 4.75M steps, success 0); the rescaled 2-D policy alone got 0.94% error, success 52%;
@@ -175,22 +187,14 @@ PointReach2D-TargetJump-v0-stage1:
 # update, 4x fewer, less noisy updates) it kept 0.94%, 53%.
 MinJerk/PointReach2D-Perturbed-v0:
   <<: *axes
-  policy_kwargs: *axes_policy
-  init_from: models/PointReach2D-Perturbed-v0-stage1
+  init_from: models/PointReach1D-v0
   critic_warmup: !!float 5e5
-  n_timesteps: !!float 3e6
-  learning_rate: lin_1e-4
+  n_timesteps: !!float 1.5e6
+  learning_rate: lin_2e-5
+  n_envs: 256
+  batch_size: 8000
   train_env_kwargs:
     terminal_weight: 3000.0
-
-PointReach2D-Perturbed-v0-stage1:
-  <<: *default
-  env_id: MinJerk/PointReach2D-Perturbed-v0
-  policy: agents.policies.AxisSharedPolicy
-  policy_kwargs: *axes_policy
-  n_timesteps: !!float 8e6
-  train_env_kwargs:
-    terminal_weight: 100.0
 
 # The cost-order experiment ("why not minimum snap?"): the 1-D task with the action and the
 # scored cost moved to acceleration (n = 2) or snap (n = 4). n = 2 keeps the first, one-stage

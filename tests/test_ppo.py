@@ -350,7 +350,6 @@ SHORT_OF_THE_BAR = {
     "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.5% of A",
     "PointReach1D-v0-order4-stage1": "stage 1 of order 4 (terminal_weight 100): 1.5% of A",
     "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 300): 2.1% of A",
-    "PointReach2D-Perturbed-v0-stage1": "stage 1 (terminal_weight 100): 2.3% of A",
 }
 
 
