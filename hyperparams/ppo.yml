@@ -160,7 +160,7 @@ PointReach2D-TargetJump-v0-stage1:
 # commands rescaled to the task's action unit, action_scale 4 against 2: warm_start calls
 # scale_actions), fits a critic for 500k steps, then fine-tunes at lin_2e-5 with 256 copies and
 # batch 8000 (32000 steps per update) and a training-only terminal weight 3000, 1.5M steps in
-# all (111 s). Seed 0 (100 held-out episodes): error 0.43% of A, success 93%, jerk cost 1.01x the
+# all (117 s). Seed 0 (100 held-out episodes): error 0.43% of A, success 93%, jerk cost 1.01x the
 # feedback agent's. The 1-D policy unchanged already gets 0.45%, 90%, 1.01x (its misses are
 # short reaches, 1.0-1.6% of A off: the fixed 1 N push is a larger part of a short movement).
 # Over 300 episodes (held-out seeds 1000000 + j, the benchmark's 0 + j and 2000000 + j) every
