@@ -216,7 +216,9 @@ PointReach1D-v0-order2:
 # training-only weight 100 (the weight-100 optimum stops 1.0% short at order 4 too); stage 2 at
 # lin_3e-5 on the registered weight. Seed 0 (100 held-out episodes): stage 1 1.5% of A off at
 # 3.66x the minimum snap cost; stage 2 0.47%, success 100%, 3.58x, peak/mean speed 2.66
-# (analytic 2.19); 1376 + 467 s.
+# (analytic 2.19); 1376 + 467 s (2026-12-16). Retrained on the machine of the third session of
+# 2026-12-17 (the shipped policies since): stage 1 2.5% at 2.84x; stage 2 0.17%, success 100%,
+# 2.79x, peak/mean 2.59; 742 + 337 s.
 PointReach1D-v0-order4-stage1:
   <<: *default
   env_id: MinJerk/PointReach1D-v0

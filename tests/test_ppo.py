@@ -348,7 +348,7 @@ SHORT_OF_THE_BAR = {
     # Training stages: trained with terminal_weight 100, whose optimum stops about 1% short;
     # the shipped policy of the task starts from them.
     "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.5% of A",
-    "PointReach1D-v0-order4-stage1": "stage 1 of order 4 (terminal_weight 100): 1.5% of A",
+    "PointReach1D-v0-order4-stage1": "stage 1 of order 4 (terminal_weight 100): 2.5% of A",
     "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 300): 2.1% of A",
 }
 
