@@ -454,10 +454,10 @@ def test_init_from_refuses_a_missing_or_unrelated_policy(tmp_path):
     with pytest.raises(ValueError, match="no parameter"):
         training.warm_start(model.policy, mlp)
     # the same weights under another time-to-go factor would be another law
-    kwargs = dict(actor="gain", time_features=16, state_dependent_std=True, time_scaling=1.0)
-    scaled = PPO(AxisSharedPolicy, gym.make("MinJerk/PointReach2D-v0"), policy_kwargs=kwargs)
-    with pytest.raises(ValueError, match="time_scaling=None, this one 1.0"):
-        training.warm_start(scaled.policy, training.MODELS_DIR / "PointReach2D-v0")
+    kwargs = dict(actor="gain", time_features=16, state_dependent_std=True)  # time_scaling None
+    plain = PPO(AxisSharedPolicy, gym.make("MinJerk/PointReach2D-v0"), policy_kwargs=kwargs)
+    with pytest.raises(ValueError, match="time_scaling=1.0, this one None"):
+        training.warm_start(plain.policy, training.MODELS_DIR / "PointReach2D-v0")
 
 
 def test_init_from_rescales_to_the_variants_action_unit():
