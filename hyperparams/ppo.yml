@@ -95,17 +95,14 @@ MinJerk/PointReach1D-v0: &axes
 # recipe it replaces (gain actor without time scaling, stage 1 at weight 100, stage 2 at
 # lin_1e-4: 2-D 1.0998, 0.018%, success 100%, seeds 1, 2: 1.088, 1.038) and 4M more for 3-D
 # (from that 2-D policy, lin_5e-5, 256 copies: 1.097, 0.064%).
-MinJerk/PointReach2D-v0:
+MinJerk/PointReach2D-v0: &from_1d
   <<: *axes
   init_from: models/PointReach1D-v0
   critic_warmup: !!float 1e6
   n_timesteps: !!float 5e5
 
 MinJerk/PointReach3D-v0:
-  <<: *axes
-  init_from: models/PointReach1D-v0
-  critic_warmup: !!float 1e6
-  n_timesteps: !!float 5e5
+  <<: *from_1d
 
 # The target-jump task trains in two stages from scratch, with the gain actor's gains divided by
 # powers of the time to go (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff & Arbib's
