@@ -72,6 +72,7 @@ RUN_KEYS = (
     "train_env_kwargs",
     "init_from",
     "critic_warmup",
+    "lr_warmup",
 )
 
 MODEL_FILE = "model.zip"
@@ -220,6 +221,45 @@ def parse_schedule(value: Any) -> float | Callable[[float], float]:
             return schedule
         return float(value)
     return value
+
+
+class WarmupSchedule:
+    """A learning rate that rises linearly from 0 over ``ramp`` steps once the actor trains.
+
+    ``rate(progress_remaining)`` is ``base``'s rate times ``min(1, (step - start) / ramp)``,
+    where step = (1 - progress_remaining) * ``total`` is the number of steps done (SB3's
+    progress of a run of ``total`` steps) and ``start`` is where the actor starts to learn
+    (``critic_warmup``, or 0); before ``start`` the rate is ``base``'s, so a critic warm-up
+    runs at the full rate. Adam's first steps move every parameter by about the learning rate
+    whatever the gradient's noise (its second-moment estimate holds a few gradients): on a
+    warm-started actor that is a large change (the point-mass target-jump stage 2 took an
+    update of approximate KL 7-9 at its first actor update without it). The ramp lets Adam's
+    moments settle before the steps are full size (the warm-up of Adam's learning rate).
+    """
+
+    def __init__(self, base: float | Callable[[float], float], start: int, ramp: int, total: int):
+        self.base, self.start, self.ramp, self.total = base, int(start), int(ramp), int(total)
+
+    def __call__(self, progress_remaining: float) -> float:
+        rate = self.base(progress_remaining) if callable(self.base) else float(self.base)
+        step = round((1.0 - progress_remaining) * self.total)  # SB3's step count, an integer
+        if step < self.start:
+            return rate
+        return rate * min(1.0, (step - self.start) / self.ramp)
+
+
+def _steps_option(hyperparams: Mapping[str, Any], key: str) -> int:
+    """A non-negative step count of a block (``critic_warmup``, ``lr_warmup``); 0 if unset."""
+    value = hyperparams.get(key)
+    if value is None:
+        return 0
+    try:
+        steps = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{key} must be a number of steps >= 0, got {value!r}") from None
+    if not (math.isfinite(steps) and steps >= 0):
+        raise ValueError(f"{key} must be a number of steps >= 0, got {value!r}")
+    return int(steps)
 
 
 def parse_policy_kwargs(value: Any) -> dict[str, Any]:
@@ -839,6 +879,14 @@ class TrainingRun:
         venv = make_vec_env(self.env_id, n_envs, seed=self.seed, env_kwargs=self.train_env_kwargs)
         normalize = parse_normalize(hp.get("normalize"))
         arguments = ppo_arguments(hp)
+        ramp = _steps_option(hp, "lr_warmup")
+        if ramp:
+            arguments["learning_rate"] = WarmupSchedule(
+                arguments.get("learning_rate", 3e-4),
+                _steps_option(hp, "critic_warmup"),
+                ramp,
+                self.total_timesteps,
+            )
         if resume_from is not None:
             stats = resume_from / STATS_FILE
             if stats.exists():
@@ -889,8 +937,9 @@ class TrainingRun:
         eval_cb_cls, ckpt_cb_cls, warmup_cb_cls, stop_cb_cls = _callbacks()
         eval_cb = eval_cb_cls(self, eval_freq, eval_episodes)
         callback_list = [eval_cb, ckpt_cb_cls(self, checkpoint_freq)]
-        if self.hyperparams.get("critic_warmup"):
-            callback_list.append(warmup_cb_cls(int(float(self.hyperparams["critic_warmup"]))))
+        critic_warmup = _steps_option(self.hyperparams, "critic_warmup")
+        if critic_warmup:
+            callback_list.append(warmup_cb_cls(critic_warmup))
         # Ctrl-C (SIGINT) or SIGTERM (kill, a scheduler's time limit) asks training to stop at
         # the next environment step, between updates, so the checkpoint never holds a
         # half-done update and no library is interrupted mid-call; a second signal stops at

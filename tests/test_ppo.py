@@ -507,6 +507,46 @@ def test_critic_warmup_keeps_the_warm_started_actor(tmp_path):
             assert not same, name
 
 
+def test_lr_warmup_ramps_the_rate_from_zero_after_the_critic_warmup():
+    base = training.parse_schedule("lin_1e-3")
+    schedule = training.WarmupSchedule(base, start=200, ramp=400, total=1000)
+
+    def rate(step: int) -> float:  # the rate SB3 asks for after ``step`` of 1000 steps
+        return schedule(1.0 - step / 1000)
+
+    assert rate(0) == pytest.approx(1e-3) and rate(199) == pytest.approx(1e-3 * 0.801)
+    assert rate(200) == 0.0
+    assert rate(400) == pytest.approx(base(0.6) * 0.5)
+    assert rate(600) == pytest.approx(base(0.4)) and rate(900) == pytest.approx(base(0.1))
+    constant = training.WarmupSchedule(3e-4, start=0, ramp=100, total=1000)
+    assert constant(1.0) == 0.0 and constant(0.95) == pytest.approx(1.5e-4)
+    assert constant(0.5) == pytest.approx(3e-4)
+
+
+def test_lr_warmup_holds_the_first_updates_back(tmp_path):
+    from stable_baselines3 import PPO
+
+    source = tiny_run(tmp_path, "src")
+    theirs = PPO.load(source / "model.zip", device="cpu").policy.state_dict()
+
+    def largest_change(run: Path) -> float:
+        ours = PPO.load(run / "model.zip", device="cpu").policy.state_dict()
+        return max(float((ours[k] - theirs[k]).abs().max()) for k in ours)
+
+    plain = tiny_run(tmp_path, "plain", init_from=str(source), learning_rate=1e-3)
+    ramped = tiny_run(tmp_path, "ramped", init_from=str(source), learning_rate=1e-3, lr_warmup=1e9)
+    assert largest_change(plain) > 1e-4
+    assert largest_change(ramped) < 1e-8
+    config = yaml.safe_load((ramped / "config.yml").read_text())
+    assert config["hyperparams"]["lr_warmup"] == 1e9
+
+
+@pytest.mark.parametrize("value", [-1, "soon", float("nan")])
+def test_bad_lr_warmup_names_the_parameter(tmp_path, value):
+    with pytest.raises(ValueError, match="lr_warmup must be a number of steps >= 0"):
+        tiny_run(tmp_path, lr_warmup=value)
+
+
 @pytest.mark.parametrize("folder", shipped(), ids=lambda p: p.name)
 def test_shipped_policy_was_trained_with_the_committed_recipe(folder):
     """`scripts/train.py --env ID` (or `--preset`) reproduces it: same hyperparameters, seed 0."""
