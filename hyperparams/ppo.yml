@@ -107,12 +107,31 @@ MinJerk/PointReach3D-v0:
 # The target-jump task trains in two stages from scratch, with the gain actor's gains divided by
 # powers of the time to go (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff & Arbib's
 # re-planning law; agents/policies.py). Stage 1: 8M steps, training-only terminal weight 300;
-# stage 2: 3M steps at lin_3e-4 with a training-only terminal weight 10000 (the registered
-# 1000's own optimum reaches only 86% success on the held-out episodes; 2000 and 3000 reach 100%).
-# Seed 0 (100 held-out episodes, 2026-12-16, second session): success 95%, error 0.17% of A,
-# jerk cost 2.04x the feedback agent's (stage 1: 2.1%, 1.63x). Its misses are the five jumps
-# at the last step of the window (step 20 of 50: 3.3-3.6% of A off). Stage 2 from the same
-# stage 1: weight 3000: 91%, 0.21%, 2.14x; at lin_1e-4: 88%, 0.71%, 1.70x (weight 10000: 88%,
+# stage 2 (since the fourth session of 2026-12-17): 500k steps of critic warm-up, then the
+# learning rate rises from 0 over 500k steps (lr_warmup) to lin_1e-3, 3M steps in all, with a
+# training-only terminal weight 10000 (the registered 1000's own optimum reaches only 86%
+# success on the held-out episodes; 2000 and 3000 reach 100%). Seeds 0 and 1, each from its
+# own stage 1 (trained on the machine of the third session of 2026-12-17; 2.0% and 1.8% of A
+# off), 100 held-out episodes: success 95% and 95% (held-out seeds 1000000 + j, j < 300:
+# 96.7%, 96.3%), error 0.27%, 0.45% of A, jerk cost 2.13x and 3.06x the feedback agent's.
+# Every jump before the last step of the window is reached; the misses are the jumps at that
+# step (step 20 of 50, 3.7% of the episodes: 1.1-1.4% and 2.1% of A off).
+# Without the ramp the first actor update after the critic warm-up took an approximate KL of
+# 7-9 (Adam's first steps move every parameter by about the learning rate), and the stage 2
+# shipped until then (lin_3e-4, no ramp) gave 74% and 87% from the same two stage 1s. Tried
+# on them: the ramp at lin_3e-4: 80% and 95% (seed 0 plateaued at 74-79% periodic from 1.25M
+# steps); SB3's target_kl 0.02 at lin_3e-4 without the ramp: the first update still took a KL
+# of 0.58 and the early stop also starves the critic (seed 0: 3.2% of A off, success 0; seed 1:
+# 71-90% periodic, stopped); the ramp at lin_1e-3 with 2M steps in all: 81% (seed 0); a
+# training-only jump_window (0.25, 0.4) at lin_3e-4 with the ramp: 79% (seed 0). A 6M-step stage 1 (for the
+# budget) fell from 0.9% to 21% of A at 3.75M steps on seed 1 (stopped).
+# The policy shipped before (stage 2 at lin_3e-4 without the ramp, from the stage 1 of
+# 2026-12-16, seed 0, 100 held-out episodes, 2026-12-16, second session): success 95%, error
+# 0.17% of A, jerk cost 2.04x the feedback agent's (stage 1: 2.1%, 1.63x), 1257 + 578 s. Its
+# misses were the five jumps at the last step of the window (step 20 of 50: 3.3-3.6% of A
+# off). Stage 2 from that stage 1, without the ramp: 2M steps at lin_3e-4, lin_4e-4 and
+# lin_5e-4: 86%, 89%, 80%;
+# weight 3000: 91%, 0.21%, 2.14x; at lin_1e-4: 88%, 0.71%, 1.70x (weight 10000: 88%,
 # 0.73%, 1.70x); at lin_5e-4: 72%, 0.61%, 2.00x; training-only jump_window (0.1, 0.5): 47%;
 # training-only jump_probability 0.5 (weight 3000, lin_3e-4): 70%, 0.80%, 1.74x.
 # Before it (the policy shipped until then): stage 1 at weight 100, stage 2 at lin_1e-4:
@@ -139,8 +158,9 @@ MinJerk/PointReach2D-TargetJump-v0:
   policy_kwargs: *axes_policy
   init_from: models/PointReach2D-TargetJump-v0-stage1
   critic_warmup: !!float 5e5
+  lr_warmup: !!float 5e5
   n_timesteps: !!float 3e6
-  learning_rate: lin_3e-4
+  learning_rate: lin_1e-3
   train_env_kwargs:
     terminal_weight: 10000.0
 

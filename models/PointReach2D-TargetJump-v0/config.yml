@@ -13,7 +13,7 @@ hyperparams:
   n_epochs: 10
   gamma: 1.0
   gae_lambda: 0.98
-  learning_rate: lin_3e-4
+  learning_rate: lin_1e-3
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
@@ -22,6 +22,7 @@ hyperparams:
     state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)
   init_from: models/PointReach2D-TargetJump-v0-stage1
   critic_warmup: 500000.0
+  lr_warmup: 500000.0
   train_env_kwargs:
     terminal_weight: 10000.0
   env_id: MinJerk/PointReach2D-TargetJump-v0
