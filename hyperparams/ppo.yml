@@ -115,7 +115,10 @@ MinJerk/PointReach3D-v0:
 # off), 100 held-out episodes: success 95% and 95% (held-out seeds 1000000 + j, j < 300:
 # 96.7%, 96.3%), error 0.27%, 0.45% of A, jerk cost 2.13x and 3.06x the feedback agent's.
 # Every jump before the last step of the window is reached; the misses are the jumps at that
-# step (step 20 of 50, 3.7% of the episodes: 1.1-1.4% and 2.1% of A off).
+# step (step 20 of 50, 3.7% of the episodes: 1.1-1.4% and 2.1% of A off). Seed 2 (stage 1
+# 0.87% of A off in the median but 12% at the 90th percentile and 30% after the jumps at step
+# 20): 4%, the periodic success swinging between 0 and 79% (KL up to 3.4 during the ramp);
+# tried on it: lin_5e-4: 0%; weight 3000: 81%. Not robust over stage-1 seeds yet.
 # Without the ramp the first actor update after the critic warm-up took an approximate KL of
 # 7-9 (Adam's first steps move every parameter by about the learning rate), and the stage 2
 # shipped until then (lin_3e-4, no ramp) gave 74% and 87% from the same two stage 1s. Tried
