@@ -71,6 +71,7 @@ RUN_KEYS = (
     "env_kwargs",
     "train_env_kwargs",
     "init_from",
+    "init_statistics",
     "critic_warmup",
     "lr_warmup",
 )
@@ -260,6 +261,16 @@ def _steps_option(hyperparams: Mapping[str, Any], key: str) -> int:
     if not (math.isfinite(steps) and steps >= 0):
         raise ValueError(f"{key} must be a number of steps >= 0, got {value!r}")
     return int(steps)
+
+
+def _bool_option(hyperparams: Mapping[str, Any], key: str, default: bool) -> bool:
+    """A true/false option of a block (``init_statistics``); ``default`` if unset."""
+    value = hyperparams.get(key)
+    if value is None:
+        return default
+    if not isinstance(value, bool):
+        raise ValueError(f"{key} must be true or false, got {value!r}")
+    return value
 
 
 def parse_policy_kwargs(value: Any) -> dict[str, Any]:
@@ -879,6 +890,7 @@ class TrainingRun:
         venv = make_vec_env(self.env_id, n_envs, seed=self.seed, env_kwargs=self.train_env_kwargs)
         normalize = parse_normalize(hp.get("normalize"))
         arguments = ppo_arguments(hp)
+        copy_statistics = _bool_option(hp, "init_statistics", True)
         ramp = _steps_option(hp, "lr_warmup")
         if ramp:
             arguments["learning_rate"] = WarmupSchedule(
@@ -906,7 +918,7 @@ class TrainingRun:
         if normalize is not None:
             normalize.setdefault("gamma", arguments.get("gamma", 0.99))
             venv = VecNormalize(venv, **normalize)
-            if hp.get("init_from"):
+            if hp.get("init_from") and copy_statistics:
                 warm_start_statistics(venv, hp["init_from"])
         self.venv = venv
         self.model = PPO(

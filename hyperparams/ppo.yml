@@ -160,6 +160,7 @@ MinJerk/PointReach2D-TargetJump-v0:
   <<: *axes
   policy_kwargs: *axes_policy
   init_from: models/PointReach2D-TargetJump-v0-stage1
+  init_statistics: false
   critic_warmup: !!float 5e5
   lr_warmup: !!float 5e5
   n_timesteps: !!float 3e6

@@ -507,6 +507,23 @@ def test_critic_warmup_keeps_the_warm_started_actor(tmp_path):
             assert not same, name
 
 
+def test_init_statistics_false_starts_a_fresh_reward_scale(tmp_path):
+    source = tiny_run(tmp_path, "src")
+
+    def reward_count(run: Path) -> float:
+        with open(run / "vecnormalize.pkl", "rb") as handle:
+            return float(pickle.load(handle).ret_rms.count)
+
+    copied = tiny_run(tmp_path, "copied", init_from=str(source))
+    fresh = tiny_run(tmp_path, "fresh", init_from=str(source), init_statistics=False)
+    # 512 steps of 4 copies add 512 samples of the return to the running moments
+    assert reward_count(source) == pytest.approx(512, abs=1)
+    assert reward_count(copied) == pytest.approx(1024, abs=1)
+    assert reward_count(fresh) == pytest.approx(512, abs=1)
+    with pytest.raises(ValueError, match="init_statistics must be true or false, got 'no'"):
+        tiny_run(tmp_path, "bad", init_from=str(source), init_statistics="no")
+
+
 def test_lr_warmup_ramps_the_rate_from_zero_after_the_critic_warmup():
     base = training.parse_schedule("lin_1e-3")
     schedule = training.WarmupSchedule(base, start=200, ramp=400, total=1000)
