@@ -107,19 +107,23 @@ MinJerk/PointReach3D-v0:
 # The target-jump task trains in two stages from scratch, with the gain actor's gains divided by
 # powers of the time to go (time_scaling=1.0: g_k / (tau + 1)^(n-k), the form of Hoff & Arbib's
 # re-planning law; agents/policies.py). Stage 1: 8M steps, training-only terminal weight 300;
-# stage 2 (since the fourth session of 2026-12-17): 500k steps of critic warm-up, then the
-# learning rate rises from 0 over 500k steps (lr_warmup) to lin_1e-3, 3M steps in all, with a
-# training-only terminal weight 10000 (the registered 1000's own optimum reaches only 86%
-# success on the held-out episodes; 2000 and 3000 reach 100%). Seeds 0 and 1, each from its
-# own stage 1 (trained on the machine of the third session of 2026-12-17; 2.0% and 1.8% of A
-# off), 100 held-out episodes: success 95% and 95% (held-out seeds 1000000 + j, j < 300:
-# 96.7%, 96.3%), error 0.27%, 0.45% of A, jerk cost 2.13x and 3.06x the feedback agent's.
-# Every jump before the last step of the window is reached; the misses are the jumps at that
-# step (step 20 of 50, 3.7% of the episodes: 1.1-1.4% and 2.1% of A off). Seed 2 (stage 1
-# 0.87% of A off in the median but 12% at the 90th percentile and 30% after the jumps at step
-# 20): 4%, the periodic success swinging between 0 and 79% (KL up to 3.4 during the ramp);
-# tried on it: lin_5e-4: 0%; weight 3000: 81%. Not robust over stage-1 seeds yet.
-# Without the ramp the first actor update after the critic warm-up took an approximate KL of
+# stage 2 (since the fourth session of 2026-12-17): a fresh VecNormalize reward scale
+# (init_statistics: false), 500k steps of critic warm-up, then the learning rate rises from 0
+# over 500k steps (lr_warmup) to lin_1e-3, 3M steps in all, with a training-only terminal
+# weight 10000 (the registered 1000's own optimum reaches only 86% success on the held-out
+# episodes; 2000 and 3000 reach 100%). Seeds 0, 1 and 2, each from its own stage 1 (seeds 0
+# and 1 trained on the machine of the third session of 2026-12-17, 2.0% and 1.8% of A off;
+# seed 2 here, 0.87%), 100 held-out episodes: success 100%, 95% and 63%, error 0.19%, 0.19%
+# and 0.77% of A, jerk cost 1.51x, 1.99x and 4.27x the feedback agent's.
+# The reward scale copied from stage 1 (init_statistics true, the rest the same): 95%, 95%
+# and 4%, 0.27%, 0.45%, 1.27%, 2.13x, 3.06x, 4.20x (shipped for an hour). Its running moments
+# hold stage 1's 8M samples, so the scale follows the stiffer stage-2 returns only slowly.
+# Seed 2's stage 1 has a heavy tail (12% of A off at the 90th percentile, 30% after the jumps
+# at step 20); from it, with the copied scale, the periodic success swung between 0 and 79%;
+# tried on it (copied scale): lin_5e-4: 0%; weight 3000: 81%; 256 copies with batch 8000: 0%
+# periodic at 1.5M (stopped); clip_range 0.1: 25% periodic at 1M (stopped).
+# With the copied scale (as in every try below): without the ramp the first actor update
+# after the critic warm-up took an approximate KL of
 # 7-9 (Adam's first steps move every parameter by about the learning rate), and the stage 2
 # shipped until then (lin_3e-4, no ramp) gave 74% and 87% from the same two stage 1s. Tried
 # on them: the ramp at lin_3e-4: 80% and 95% (seed 0 plateaued at 74-79% periodic from 1.25M

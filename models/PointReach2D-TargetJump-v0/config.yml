@@ -22,6 +22,7 @@ hyperparams:
     state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)
   init_from: models/PointReach2D-TargetJump-v0-stage1
   critic_warmup: 500000.0
+  init_statistics: false
   lr_warmup: 500000.0
   train_env_kwargs:
     terminal_weight: 10000.0
