@@ -195,7 +195,8 @@ PointReach2D-TargetJump-v0-stage1:
 # with 64 copies (1.5M steps): the periodic success fell from 91% to 65-72% at the first actor
 # updates (stopped); lin_5e-5, 256 copies, weight 10000 (2.5M): 87-89% periodic (stopped);
 # lin_3e-5, 256 copies, weight 3000, 2M: 91%, 92.7%, 1.02x (184 s); lin_2e-5, weight 10000: 92%,
-# 91.3%, 1.01x (185 s).
+# 91.3%, 1.01x (185 s). A fresh reward scale (init_statistics: false, fourth session of
+# 2026-12-17): 89%, 1.01x; with it and lr_warmup 5e5 at lin_5e-5: 90%, 1.02x (not adopted).
 # Replaced (shipped until then): two stages from scratch with the time-scaled gain actor (stage
 # 1: 8M steps, training-only weight 100; stage 2: 3M at lin_1e-4 after 500k of critic warm-up,
 # training-only weight 3000): error 0.27% of A, success 95%, jerk cost 1.09x the feedback
