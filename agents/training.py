@@ -771,6 +771,7 @@ class TrainingRun:
         self.run_options: dict[str, int] = {}
         self.model = None
         self.venv = None
+        self.critic_warmup = 0  # steps (build() reads the block's critic_warmup)
         self._wall_before = 0.0  # wall time of earlier sessions of a resumed run
         self._t0 = time.time()
 
@@ -886,18 +887,17 @@ class TrainingRun:
 
         torch.set_num_threads(1)
         hp = self.hyperparams
+        # the run's own options, checked before anything is built
+        self.critic_warmup = _steps_option(hp, "critic_warmup")
+        copy_statistics = _bool_option(hp, "init_statistics", True)
+        ramp = _steps_option(hp, "lr_warmup")
         n_envs = int(hp.get("n_envs", 16))
         venv = make_vec_env(self.env_id, n_envs, seed=self.seed, env_kwargs=self.train_env_kwargs)
         normalize = parse_normalize(hp.get("normalize"))
         arguments = ppo_arguments(hp)
-        copy_statistics = _bool_option(hp, "init_statistics", True)
-        ramp = _steps_option(hp, "lr_warmup")
         if ramp:
             arguments["learning_rate"] = WarmupSchedule(
-                arguments.get("learning_rate", 3e-4),
-                _steps_option(hp, "critic_warmup"),
-                ramp,
-                self.total_timesteps,
+                arguments.get("learning_rate", 3e-4), self.critic_warmup, ramp, self.total_timesteps
             )
         if resume_from is not None:
             stats = resume_from / STATS_FILE
@@ -949,9 +949,8 @@ class TrainingRun:
         eval_cb_cls, ckpt_cb_cls, warmup_cb_cls, stop_cb_cls = _callbacks()
         eval_cb = eval_cb_cls(self, eval_freq, eval_episodes)
         callback_list = [eval_cb, ckpt_cb_cls(self, checkpoint_freq)]
-        critic_warmup = _steps_option(self.hyperparams, "critic_warmup")
-        if critic_warmup:
-            callback_list.append(warmup_cb_cls(critic_warmup))
+        if self.critic_warmup:  # parsed and checked in build()
+            callback_list.append(warmup_cb_cls(self.critic_warmup))
         # Ctrl-C (SIGINT) or SIGTERM (kill, a scheduler's time limit) asks training to stop at
         # the next environment step, between updates, so the checkpoint never holds a
         # half-done update and no library is interrupted mid-call; a second signal stops at

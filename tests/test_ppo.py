@@ -349,7 +349,7 @@ SHORT_OF_THE_BAR = {
     # the shipped policy of the task starts from them.
     "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.5% of A",
     "PointReach1D-v0-order4-stage1": "stage 1 of order 4 (terminal_weight 100): 2.5% of A",
-    "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 300): 2.1% of A",
+    "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 300): 2.0% of A",
 }
 
 
@@ -559,9 +559,10 @@ def test_lr_warmup_holds_the_first_updates_back(tmp_path):
 
 
 @pytest.mark.parametrize("value", [-1, "soon", float("nan")])
-def test_bad_lr_warmup_names_the_parameter(tmp_path, value):
-    with pytest.raises(ValueError, match="lr_warmup must be a number of steps >= 0"):
-        tiny_run(tmp_path, lr_warmup=value)
+@pytest.mark.parametrize("key", ["lr_warmup", "critic_warmup"])
+def test_bad_warmup_names_the_parameter(tmp_path, key, value):
+    with pytest.raises(ValueError, match=f"{key} must be a number of steps >= 0"):
+        tiny_run(tmp_path, **{key: value})
 
 
 @pytest.mark.parametrize("folder", shipped(), ids=lambda p: p.name)
