@@ -53,6 +53,7 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
+from torch.distributions import Normal
 
 from envs import _checks
 
@@ -115,6 +116,13 @@ def _check_time_scaling(value: float | None, actor: str) -> float | None:
     if not 0.0 <= number <= 10.0:  # NaN fails too
         raise ValueError(f"time_scaling must be None or a number in [0, 10], got {value!r}")
     return number
+
+
+def _as_slice(indices: list[int]) -> slice:
+    """Consecutive indices -> the slice that reads them (ValueError if they have a gap)."""
+    if indices != list(range(indices[0], indices[0] + len(indices))):
+        raise ValueError(f"indices {indices} are not consecutive")
+    return slice(indices[0], indices[0] + len(indices))
 
 
 def axis_layout(obs_size: int, dim: int) -> int:
@@ -273,7 +281,12 @@ class _HeadlessPolicy(ActorCriticPolicy):
         if self.state_dependent_std:
             log_std = log_std + latent_pi[:, dim:]
         log_std = th.clamp(log_std, self.log_std_min, 2.0)
-        return self.action_dist.proba_distribution(latent_pi[:, :dim], log_std)
+        # SB3's DiagGaussianDistribution.proba_distribution, the same numbers, without the
+        # argument checks of torch's Normal (a tenth of a rollout step's policy time)
+        mean = latent_pi[:, :dim]
+        dist = self.action_dist
+        dist.distribution = Normal(mean, log_std.exp().expand_as(mean), validate_args=False)
+        return dist
 
     def _hidden_sizes(self) -> list[int]:
         arch = self.net_arch
@@ -415,13 +428,17 @@ class ArmGainExtractor(nn.Module):
         state = [i for block in blocks for i in range(block.start, block.stop)]
         context = [*range(ar.OBS_JOINT_ANGLE.start, ar.OBS_JOINT_VELOCITY.stop)]
         context += [ar.OBS_TIME_TO_GO, ar.OBS_STEP_FRACTION, ar.OBS_AMPLITUDE]
+        # The hot path reads both as slices (views: no gather, and no scatter in the backward
+        # pass); the layout of envs.arm_reach makes each contiguous.
+        self.state_slice = _as_slice(state)
+        self.context_slices = (_as_slice(context[:4]), _as_slice(context[4:]))
         # the power of the time to go of each state entry (activations: none) and whether the
         # amplitude multiplies it (the hand's errors)
         powers = [0.0, 0.0, 3.0, 3.0, 2.0, 2.0, 1.0, 1.0]
-        self.register_buffer("state_index", th.tensor(state), persistent=False)
-        self.register_buffer("context_index", th.tensor(context), persistent=False)
         self.register_buffer("powers", th.tensor(powers), persistent=False)
+        self.register_buffer("negative_powers", -th.tensor(powers), persistent=False)
         self.register_buffer("hand", th.tensor([p > 0 for p in powers]), persistent=False)
+        self.register_buffer("ones", th.ones(len(powers)), persistent=False)
         frequencies = _clock_frequencies(self.time_features)
         self.register_buffer("frequencies", frequencies, persistent=False)
         self.n_state = len(state)
@@ -449,17 +466,19 @@ class ArmGainExtractor(nn.Module):
         actor's outputs (batch, 2 [+ 2]): the offsets b, then (state_dependent_std) the log std
         offsets."""
         features = self.features(obs) if features is None else features
-        out = self.actor(th.cat([obs[:, self.context_index], features], dim=1))
-        scale = th.where(self.hand, obs[:, self.amplitude_index, None], th.ones_like(self.powers))
+        joints, rest = self.context_slices
+        out = self.actor(th.cat([obs[:, joints], obs[:, rest], features], dim=1))
+        amplitude = obs[:, self.amplitude_index, None]
+        scale = th.where(self.hand, amplitude, self.ones)
         if self.time_scaling is not None:
             tau = th.clamp(obs[:, self.tau_index, None] + self.time_scaling, min=self.tau_floor)
-            scale = scale * tau ** (-self.powers)
+            scale = scale * tau**self.negative_powers
         gains = out[:, self.gain_rows].reshape(-1, self.dim, self.n_state) * scale[:, None, :]
         return gains, out[:, self.gain_rows.stop :]
 
     def forward_actor(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
         gains, rest = self.gains(obs, features)
-        mean = (gains * obs[:, None, self.state_index]).sum(dim=2) + rest[:, : self.dim]
+        mean = (gains * obs[:, None, self.state_slice]).sum(dim=2) + rest[:, : self.dim]
         return th.cat([mean, rest[:, self.dim :]], dim=1)
 
     def forward_critic(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:

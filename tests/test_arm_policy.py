@@ -89,7 +89,8 @@ def test_hand_gains_scale_with_the_amplitude_and_the_time_to_go(tmp_path):
         ratio = model.gains(bigger)[0] / model.gains(obs)[0]
 
         def raw(o):  # the MLP's gain outputs, before the amplitude and time factors
-            inputs = th.cat([o[:, model.context_index], model.features(o)], 1)
+            context = [0, 1, 2, 3, ar.OBS_TIME_TO_GO, ar.OBS_STEP_FRACTION, ar.OBS_AMPLITUDE]
+            inputs = th.cat([o[:, context], model.features(o)], 1)
             return model.actor(inputs)[:, :16].reshape(-1, 2, 8)
 
         expected = 2.0 * raw(bigger) / raw(obs)
