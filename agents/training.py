@@ -8,6 +8,8 @@ A run folder (``scripts/train.py --out DIR``) holds::
     command.txt          the command line; git_revision.txt: ``git describe``-like revision
     curve.csv            periodic deterministic evaluation: steps, jerk_ratio, endpoint_error,
                          success, return, ... (medians of the episodes; success, return: means)
+    imitation.json       with ``imitate``: the behaviour cloning before PPO (teacher, samples,
+                         final loss, the commands' variance, wall time)
     training.json        steps done, wall time, steps per second, finished or interrupted,
                          and the machine (CPU, cores, torch's kernel set and threads, versions)
     evaluation.json      the benchmark bars on held-out episodes (:func:`evaluate_bars`)
@@ -74,10 +76,15 @@ RUN_KEYS = (
     "init_statistics",
     "critic_warmup",
     "lr_warmup",
+    "imitate",
+    "imitate_episodes",
+    "imitate_iterations",
+    "imitate_noise",
 )
 
 MODEL_FILE = "model.zip"
 STATS_FILE = "vecnormalize.pkl"
+IMITATION_FILE = "imitation.json"
 CONFIG_FILE = "config.yml"
 CURVE_FILE = "curve.csv"
 CURVE_COLUMNS = (
@@ -891,9 +898,13 @@ class TrainingRun:
         self.critic_warmup = _steps_option(hp, "critic_warmup")
         copy_statistics = _bool_option(hp, "init_statistics", True)
         ramp = _steps_option(hp, "lr_warmup")
+        imitation = imitation_options(hp, self.env_id) if resume_from is None else None
+        normalize = parse_normalize(hp.get("normalize"))
+        if imitation is not None and normalize is not None and normalize.get("norm_obs", True):
+            # the clone is fitted on raw observations; running moments would move its inputs
+            raise ValueError("imitate needs normalize with norm_obs False (or no normalize)")
         n_envs = int(hp.get("n_envs", 16))
         venv = make_vec_env(self.env_id, n_envs, seed=self.seed, env_kwargs=self.train_env_kwargs)
-        normalize = parse_normalize(hp.get("normalize"))
         arguments = ppo_arguments(hp)
         if ramp:
             arguments["learning_rate"] = WarmupSchedule(
@@ -937,6 +948,31 @@ class TrainingRun:
                 action_scale_of(self.env_id, self.train_env_kwargs),
             )
             print(f"initialised {len(copied)} tensors from {hp['init_from']}", flush=True)
+        if imitation is not None:
+            self.imitate(imitation)
+
+    def imitate(self, options: Mapping[str, Any]) -> dict[str, Any]:
+        """Behaviour cloning of the ``imitate`` agent before PPO (:func:`imitate`); the result
+        goes to ``imitation.json``."""
+        t0 = time.time()
+        states, commands = imitation_data(
+            self.env_id,
+            self.train_env_kwargs,
+            options["imitate"],
+            options["imitate_episodes"],
+            options["imitate_noise"],
+            self.seed,
+        )
+        result = imitate(self.model.policy, states, commands, options["imitate_iterations"])
+        result = {**options, **result, "wall_time_s": round(time.time() - t0, 1)}
+        atomic_write_json(self.out / IMITATION_FILE, result)
+        print(
+            f"imitated {options['imitate']} on {result['samples']} samples: loss "
+            f"{result['loss']:.3g} (command variance {result['command_variance']:.3g}) in "
+            f"{result['wall_time_s']} s",
+            flush=True,
+        )
+        return result
 
     # -- learn -----------------------------------------------------------------------------------
 
@@ -987,6 +1023,122 @@ class TrainingRun:
         self.save_model(self.out)
         self.write_training_json(finished=True)
         return True
+
+
+#: Seed of the first imitation episode (``imitate``): IMITATION_SEED + the training seed; the
+#: later ones continue that env's generator. Neither the periodic evaluation's episodes
+#: (TRAINING_EVAL_SEED) nor the held-out ones (BENCHMARK_SEED) are among them.
+IMITATION_SEED = 20_000
+#: Defaults of the imitation options: episodes of the teacher, Adam iterations (full batch,
+#: the rate decaying linearly to 0 from IMITATION_RATE) and the noise added to the teacher's
+#: commands as they drive the env (so that the data holds states off its path).
+IMITATION_DEFAULTS = {"imitate_episodes": 100, "imitate_iterations": 2000, "imitate_noise": 0.05}
+IMITATION_RATE = 3e-3
+
+
+def imitation_options(hyperparams: Mapping[str, Any], env_id: str) -> dict[str, Any] | None:
+    """The block's ``imitate`` options, checked; None if the block does not imitate."""
+    teacher = hyperparams.get("imitate")
+    extra = [k for k in IMITATION_DEFAULTS if k in hyperparams]
+    if teacher is None:
+        if extra:
+            raise ValueError(f"{', '.join(extra)} need imitate (an agent name)")
+        return None
+    from agents.registry import agents_for
+
+    names = [n for n in agents_for(env_id) if n != "ppo"]
+    if teacher not in names:
+        raise ValueError(f"imitate must be one of {names} for {env_id}, got {teacher!r}")
+    if hyperparams.get("init_from"):
+        raise ValueError("imitate and init_from both initialise the policy: set one of them")
+    options: dict[str, Any] = {"imitate": teacher}
+    for key in ("imitate_episodes", "imitate_iterations"):
+        value = hyperparams.get(key, IMITATION_DEFAULTS[key])
+        whole = not isinstance(value, (bool, str)) and float(value).is_integer()
+        if not whole or value < 1:
+            raise ValueError(f"{key} must be a whole number >= 1, got {value!r}")
+        options[key] = int(value)
+    noise = hyperparams.get("imitate_noise", IMITATION_DEFAULTS["imitate_noise"])
+    number = float("nan") if isinstance(noise, (bool, str)) else float(noise)
+    if not 0.0 <= number <= 1.0:  # NaN fails too
+        raise ValueError(f"imitate_noise must be a number in [0, 1], got {noise!r}")
+    options["imitate_noise"] = number
+    return options
+
+
+def imitation_data(
+    env_id: str,
+    env_kwargs: Mapping[str, Any] | None,
+    teacher: str,
+    episodes: int,
+    noise: float,
+    seed: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Drive the task with agent ``teacher`` (plus Gaussian ``noise`` on its commands) for
+    ``episodes`` episodes; returns the observations it saw and its commands there (clipped to
+    the action space), each (samples, size), float32. The observations are the env's own: a run
+    that imitates does not normalise them (``norm_obs`` False)."""
+    import gymnasium as gym
+
+    from agents.registry import make
+
+    env = gym.make(env_id, **dict(env_kwargs or {}))
+    try:
+        agent = make(teacher, env)
+        space = env.action_space
+        rng = np.random.default_rng(IMITATION_SEED + seed)
+        states, commands = [], []
+        obs, _ = env.reset(seed=IMITATION_SEED + seed)
+        for _ in range(episodes):
+            done = False
+            while not done:
+                command = np.clip(agent.predict(obs, deterministic=True)[0], space.low, space.high)
+                states.append(obs)
+                commands.append(command)
+                action = np.clip(
+                    command + noise * rng.normal(size=command.shape), space.low, space.high
+                )
+                obs, _, terminated, truncated, _ = env.step(action.astype(space.dtype))
+                done = terminated or truncated
+            obs, _ = env.reset()
+    finally:
+        env.close()
+    return np.asarray(states, dtype=np.float32), np.asarray(commands, dtype=np.float32)
+
+
+def imitate(policy, observations: np.ndarray, commands: np.ndarray, iterations: int) -> dict:
+    """Regress the policy's mean action on ``commands`` (behaviour cloning, mean squared
+    error, full-batch Adam at IMITATION_RATE decaying linearly to 0). Only the actor's
+    parameters (ACTOR_PARAMETER_PREFIXES) move: the critic and ``log_std`` keep their
+    initialisation. ``observations`` are what the policy sees (normalised if the run normalises
+    them). Returns the loss before and after and the commands' variance (per component,
+    averaged)."""
+    import torch as th
+
+    params = [
+        p for name, p in policy.named_parameters() if name.startswith(ACTOR_PARAMETER_PREFIXES)
+    ]
+    obs = th.as_tensor(observations, dtype=th.float32)
+    target = th.as_tensor(commands, dtype=th.float32)
+    optimizer = th.optim.Adam(params, lr=IMITATION_RATE)
+    with th.no_grad():
+        initial = float(((policy.get_distribution(obs).distribution.mean - target) ** 2).mean())
+    for i in range(iterations):
+        for group in optimizer.param_groups:
+            group["lr"] = IMITATION_RATE * (1.0 - i / iterations)
+        mean = policy.get_distribution(obs).distribution.mean
+        loss = ((mean - target) ** 2).mean()
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+    with th.no_grad():
+        final = float(((policy.get_distribution(obs).distribution.mean - target) ** 2).mean())
+    return {
+        "samples": int(obs.shape[0]),
+        "initial_loss": initial,
+        "loss": final,
+        "command_variance": float(target.var(dim=0).mean()),
+    }
 
 
 def _source_folder(source: str | os.PathLike) -> Path:
@@ -1214,6 +1366,7 @@ def export_reference(run_dir: str | os.PathLike, name: str | None = None) -> Pat
         CURVE_FILE,
         "training.json",
         "evaluation.json",
+        IMITATION_FILE,
     ):
         if (run_dir / file).exists():
             atomic_write_bytes(target / file, (run_dir / file).read_bytes())

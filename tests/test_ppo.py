@@ -572,3 +572,63 @@ def test_shipped_policy_was_trained_with_the_committed_recipe(folder):
     committed = training.load_hyperparams(config["preset"])
     committed.setdefault("env_id", config["env_id"])
     assert config["hyperparams"] == committed and config["seed"] == 0
+
+
+def test_imitate_clones_the_teacher_before_ppo(tmp_path):
+    """``imitate: feedback`` fits the actor to the agent's commands before PPO; with the actor
+    frozen by a critic warm-up the saved policy still commands what the teacher does."""
+    from stable_baselines3 import PPO
+
+    options = dict(
+        imitate="feedback",
+        imitate_episodes=4,
+        imitate_iterations=300,
+        critic_warmup=10_000,
+        policy_kwargs="dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-1.0)",
+    )
+    run = tiny_run(tmp_path, "bc", timesteps=256, **options)
+    result = json.loads((run / "imitation.json").read_text())
+    assert result["imitate"] == "feedback" and result["imitate_episodes"] == 4
+    assert result["loss"] < 0.05 * result["initial_loss"]
+    env = gym.make("MinJerk/PointReach1D-v0")
+    student, teacher = agents.make("ppo", env, model=run), agents.make("feedback", env)
+    obs, _ = env.reset(seed=123)
+    gaps, sizes, done = [], [], False
+    while not done:
+        command = teacher.predict(obs)[0]
+        gaps.append(np.abs(student.predict(obs)[0] - command).max())
+        sizes.append(np.abs(command).max())
+        obs, _, terminated, truncated, _ = env.step(command)
+        done = terminated or truncated
+    assert np.median(gaps) < 0.2 * np.median(sizes)
+    # same seed, same clone
+    again = tiny_run(tmp_path, "bc2", timesteps=256, **options)
+    ours = PPO.load(run / "model.zip", device="cpu").policy.state_dict()
+    theirs = PPO.load(again / "model.zip", device="cpu").policy.state_dict()
+    assert all(np.array_equal(ours[k].numpy(), theirs[k].numpy()) for k in ours)
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"imitate": "optimum"}, "imitate must be one of"),
+        ({"imitate": "ppo"}, "imitate must be one of"),
+        ({"imitate": "feedback", "init_from": "models/PointReach1D-v0"}, "imitate and init_from"),
+        ({"imitate": "feedback", "imitate_episodes": 0}, "imitate_episodes must be a whole"),
+        ({"imitate": "feedback", "imitate_iterations": 2.5}, "imitate_iterations must be"),
+        ({"imitate": "feedback", "imitate_episodes": "10"}, "imitate_episodes must be"),
+        (
+            {"imitate": "feedback", "imitate_noise": -0.1},
+            r"imitate_noise must be a number in \[0, 1\]",
+        ),
+        ({"imitate": "feedback", "imitate_noise": float("nan")}, "imitate_noise must be"),
+        ({"imitate_episodes": 10}, "imitate_episodes need imitate"),
+        (
+            {"imitate": "feedback", "normalize": "{'norm_obs': True}"},
+            "imitate needs normalize with norm_obs False",
+        ),
+    ],
+)
+def test_bad_imitation_options_name_the_parameter(tmp_path, options, message):
+    with pytest.raises(ValueError, match=message):
+        tiny_run(tmp_path, **options)
