@@ -305,7 +305,9 @@ MinJerk/ArmReach-v0:
   train_env_kwargs:
     terminal_weight: 1000.0
 
-# The target-jump arm in two stages, with the arm's gain actor (agents.policies.ArmGainPolicy,
+# From scratch (the target-jump recipe until the third session of 2026-12-17; the stage-1 block
+# stays, shipped as models/ArmReach-TargetJump-v0-stage1, as the from-scratch comparison): two
+# stages, with the arm's gain actor (agents.policies.ArmGainPolicy,
 # since the fifth session of 2026-12-16: command = G(posture, clock, A) [activations, hand
 # errors] + b, the hand gains times A / 0.1 m and divided by (tau + 1)^(3-k); observations not
 # normalised, since the gains act on them). Stage 1 (shipped as models/ArmReach-TargetJump-v0-
@@ -330,32 +332,41 @@ ArmReach-TargetJump-v0-stage1: &arm_gain
   train_env_kwargs:
     terminal_weight: 1000.0
 
+# The target-jump arm since the third session of 2026-12-17: the gain actor is first cloned
+# from the `feedback` agent (imitate: 200 episodes of its commands with noise 0.05, about 10k
+# samples; about a minute), then PPO: 200k steps of critic warm-up (the actor frozen), a 200k-
+# step ramp of the learning rate to lin_5e-5, 1M steps in all, training-only weight 1000 (the
+# stage-1 block's), and a 7.4x smaller exploration noise (log_std_init -5: std 0.0067 of the
+# action unit). Seed 0 (100 held-out episodes): jerk_ratio 5.75, 0.44 mm, success 100% (the
+# clone alone: 4.39, 0.06 mm, 100%, but a mean return of -14.3 against PPO's -7.0: PPO trades
+# jerk for the terminal velocity and acceleration errors that the clone leaves). With the
+# stage-1 noise (log_std_init -3) the critic explained none of the return (explained variance
+# about 0) and PPO undid the clone (jerk_ratio 4.8 -> 41 in 750k steps, stopped); with the
+# small noise at lin_2e-4: 13.4 at 700k (stopped); with the registered weight 100: 5.79,
+# 0.46 mm, 100%, return -7.8. The PPO recipe before it (from the stage-1 block from scratch,
+# 5M + 3M steps, 3540 s): 19.1, 1.2 mm, 95%.
 MinJerk/ArmReach-TargetJump-v0:
   <<: *arm_gain
-  init_from: models/ArmReach-TargetJump-v0-stage1
+  imitate: feedback
+  imitate_episodes: 200
   critic_warmup: !!float 2e5
-  n_timesteps: !!float 3e6
+  lr_warmup: !!float 2e5
   learning_rate: lin_5e-5
-  train_env_kwargs:
-    terminal_weight: 10000.0
+  n_timesteps: !!float 1e6
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0)"
 
-# The perturbed arm starts from the target-jump stage 1 (init_from; the same observation, the same
-# policy class): 200k steps of critic warm-up, then 2M steps in all at lin_5e-5 with the training-
-# only weight 3000. Seed 0 (100 held-out episodes): 1.7 mm, success 98%, jerk_ratio 14.3, jerk
-# cost 0.42x the feedback agent's (806 s; plus the target-jump stage 1's 2280 s). That stage 1
-# alone on it: 2.8 mm, 70%, 16.1. Tried: the same at lin_3e-4 (3M steps): weight 1000: 4.9-6.2 mm,
-# success 10-40% at 0.9M (20 episodes; stopped); weight 3000: 2.5 mm, 90% at 2M (stopped); from
-# scratch with the gain actor: 70-88 mm after 1.25M steps (stopped). The MLP recipe before it (one
-# stage, 5M steps, weight 1000, shipped until then): 9.1 mm, success 15%, 9.42.
-# Seeds 1, 2 (2026-12-17, each from its own stage 1): 80% and 66% (below the bar; late pushes).
-# Tried on seeds 0 and 1 (not adopted): weight 10000: 100%, 76%; 3M steps: 100%, 82%; from the
-# target-jump stage 2 (init_from models/ArmReach-TargetJump-v0): 92%, 92%, and 79% on seed 2.
+# The perturbed arm as the target-jump one, cloned from the `min_jerk` agent (its plan-tracking
+# commands recover from the pushes at less jerk than the feedback agent's re-planning: clones
+# of each alone, 100 held-out episodes: jerk_ratio 11.5 and 41.9, both 100% success). Seed 0:
+# jerk_ratio 11.0, 0.23 mm, success 100%, return -9.27 (the clone: -9.99). The PPO recipe before
+# it (from the target-jump stage 1, 5M + 2M steps at weight 3000, 3086 s): 14.3, 1.7 mm, 98%.
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm_gain
   env_id: MinJerk/ArmReach-Perturbed-v0
-  init_from: models/ArmReach-TargetJump-v0-stage1
+  imitate: min_jerk
+  imitate_episodes: 200
   critic_warmup: !!float 2e5
-  n_timesteps: !!float 2e6
+  lr_warmup: !!float 2e5
   learning_rate: lin_5e-5
-  train_env_kwargs:
-    terminal_weight: 3000.0
+  n_timesteps: !!float 1e6
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0)"
