@@ -1,11 +1,11 @@
 env_id: MinJerk/ArmReach-TargetJump-v0
 preset: MinJerk/ArmReach-TargetJump-v0
 seed: 0
-n_timesteps: 3000000
+n_timesteps: 1000000
 env_kwargs: {}
 hyperparams:
   policy: agents.policies.ArmGainPolicy
-  n_timesteps: 3000000.0
+  n_timesteps: 1000000.0
   n_envs: 16
   normalize: '{''norm_obs'': False, ''norm_reward'': True}'
   n_steps: 128
@@ -18,13 +18,15 @@ hyperparams:
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0,
+  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0,
     state_dependent_std=True, time_features=16, time_scaling=1.0)
   env_id: MinJerk/ArmReach-TargetJump-v0
   train_env_kwargs:
-    terminal_weight: 10000.0
-  init_from: models/ArmReach-TargetJump-v0-stage1
+    terminal_weight: 1000.0
+  imitate: feedback
+  imitate_episodes: 200
   critic_warmup: 200000.0
+  lr_warmup: 200000.0
 run:
   eval_freq: 50000
   eval_episodes: 20
