@@ -282,7 +282,8 @@ class _HeadlessPolicy(ActorCriticPolicy):
             log_std = log_std + latent_pi[:, dim:]
         log_std = th.clamp(log_std, self.log_std_min, 2.0)
         # SB3's DiagGaussianDistribution.proba_distribution, the same numbers, without the
-        # argument checks of torch's Normal (a tenth of a rollout step's policy time)
+        # argument checks of torch's Normal (a tenth of a rollout step's policy time). A NaN
+        # mean is then no longer refused here; the envs refuse the NaN action it samples.
         mean = latent_pi[:, :dim]
         dist = self.action_dist
         dist.distribution = Normal(mean, log_std.exp().expand_as(mean), validate_args=False)

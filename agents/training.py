@@ -1026,8 +1026,9 @@ class TrainingRun:
 
 
 #: Seed of the first imitation episode (``imitate``): IMITATION_SEED + the training seed; the
-#: later ones continue that env's generator. Neither the periodic evaluation's episodes
-#: (TRAINING_EVAL_SEED) nor the held-out ones (BENCHMARK_SEED) are among them.
+#: later ones continue that env's generator. For training seeds in [0, 980000) neither the
+#: periodic evaluation's episodes (TRAINING_EVAL_SEED) nor the held-out ones (BENCHMARK_SEED)
+#: are among them.
 IMITATION_SEED = 20_000
 #: Defaults of the imitation options: episodes of the teacher, Adam iterations (full batch,
 #: the rate decaying linearly to 0 from IMITATION_RATE) and the noise added to the teacher's
@@ -1039,7 +1040,8 @@ IMITATION_RATE = 3e-3
 def imitation_options(hyperparams: Mapping[str, Any], env_id: str) -> dict[str, Any] | None:
     """The block's ``imitate`` options, checked; None if the block does not imitate."""
     teacher = hyperparams.get("imitate")
-    extra = [k for k in IMITATION_DEFAULTS if k in hyperparams]
+    # None (YAML null) means unset, as for the other options
+    extra = [k for k in IMITATION_DEFAULTS if hyperparams.get(k) is not None]
     if teacher is None:
         if extra:
             raise ValueError(f"{', '.join(extra)} need imitate (an agent name)")
@@ -1052,18 +1054,30 @@ def imitation_options(hyperparams: Mapping[str, Any], env_id: str) -> dict[str, 
     if hyperparams.get("init_from"):
         raise ValueError("imitate and init_from both initialise the policy: set one of them")
     options: dict[str, Any] = {"imitate": teacher}
-    for key in ("imitate_episodes", "imitate_iterations"):
-        value = hyperparams.get(key, IMITATION_DEFAULTS[key])
-        whole = not isinstance(value, (bool, str)) and float(value).is_integer()
-        if not whole or value < 1:
-            raise ValueError(f"{key} must be a whole number >= 1, got {value!r}")
-        options[key] = int(value)
-    noise = hyperparams.get("imitate_noise", IMITATION_DEFAULTS["imitate_noise"])
-    number = float("nan") if isinstance(noise, (bool, str)) else float(noise)
+    for key, most in (("imitate_episodes", 100_000), ("imitate_iterations", 1_000_000)):
+        value = hyperparams.get(key)
+        value = IMITATION_DEFAULTS[key] if value is None else value
+        number = _number(value)
+        if not (number.is_integer() and 1 <= number <= most):  # NaN and inf fail too
+            raise ValueError(f"{key} must be a whole number in [1, {most}], got {value!r}")
+        options[key] = int(number)
+    noise = hyperparams.get("imitate_noise")
+    noise = IMITATION_DEFAULTS["imitate_noise"] if noise is None else noise
+    number = _number(noise)
     if not 0.0 <= number <= 1.0:  # NaN fails too
         raise ValueError(f"imitate_noise must be a number in [0, 1], got {noise!r}")
     options["imitate_noise"] = number
     return options
+
+
+def _number(value: Any) -> float:
+    """A YAML value as a float; NaN for anything that is not a number (True, "3", None, [3])."""
+    if isinstance(value, (bool, str)):
+        return float("nan")
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):
+        return float("nan")
 
 
 def imitation_data(
@@ -1110,14 +1124,23 @@ def imitate(policy, observations: np.ndarray, commands: np.ndarray, iterations: 
     """Regress the policy's mean action on ``commands`` (behaviour cloning, mean squared
     error, full-batch Adam at IMITATION_RATE decaying linearly to 0). Only the actor's
     parameters (ACTOR_PARAMETER_PREFIXES) move: the critic and ``log_std`` keep their
-    initialisation. ``observations`` are what the policy sees (normalised if the run normalises
-    them). Returns the loss before and after and the commands' variance (per component,
-    averaged)."""
+    initialisation (with state-dependent noise the std moves a little with the hidden layers it
+    shares with the mean). ``observations`` are the env's own (a run that imitates does not
+    normalise them). Returns the loss before and after and the commands' variance (per
+    component, averaged). ValueError for a policy this cannot fit (no actor parameters under
+    those names, SB3's gSDE or squashed actions); FloatingPointError if the fit diverges."""
     import torch as th
 
+    if getattr(policy, "use_sde", False) or getattr(policy, "squash_output", False):
+        raise ValueError("imitate needs a Gaussian policy without use_sde or squashed actions")
     params = [
         p for name, p in policy.named_parameters() if name.startswith(ACTOR_PARAMETER_PREFIXES)
     ]
+    if not params:
+        raise ValueError(
+            f"imitate: {type(policy).__name__} has no actor parameters named "
+            f"{', '.join(ACTOR_PARAMETER_PREFIXES)}*"
+        )
     obs = th.as_tensor(observations, dtype=th.float32)
     target = th.as_tensor(commands, dtype=th.float32)
     optimizer = th.optim.Adam(params, lr=IMITATION_RATE)
@@ -1133,6 +1156,10 @@ def imitate(policy, observations: np.ndarray, commands: np.ndarray, iterations: 
         optimizer.step()
     with th.no_grad():
         final = float(((policy.get_distribution(obs).distribution.mean - target) ** 2).mean())
+    if not math.isfinite(final):
+        raise FloatingPointError(
+            f"imitate: the fit diverged (loss {final} after {iterations} steps)"
+        )
     return {
         "samples": int(obs.shape[0]),
         "initial_loss": initial,

@@ -615,6 +615,10 @@ def test_imitate_clones_the_teacher_before_ppo(tmp_path):
         ({"imitate": "ppo"}, "imitate must be one of"),
         ({"imitate": "feedback", "init_from": "models/PointReach1D-v0"}, "imitate and init_from"),
         ({"imitate": "feedback", "imitate_episodes": 0}, "imitate_episodes must be a whole"),
+        ({"imitate": "feedback", "imitate_episodes": [3]}, r"in \[1, 100000\], got \[3\]"),
+        ({"imitate": "feedback", "imitate_episodes": 1e300}, "imitate_episodes must be"),
+        ({"imitate": "feedback", "imitate_iterations": "many"}, "imitate_iterations must be"),
+        ({"imitate": "feedback", "imitate_noise": [0.1]}, "imitate_noise must be"),
         ({"imitate": "feedback", "imitate_iterations": 2.5}, "imitate_iterations must be"),
         ({"imitate": "feedback", "imitate_episodes": "10"}, "imitate_episodes must be"),
         (
