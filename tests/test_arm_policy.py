@@ -121,39 +121,20 @@ def test_state_dependent_noise_and_bad_settings():
 
 @pytest.mark.slow
 def test_gain_actor_can_represent_the_feedback_law():
-    """Regressing the gain actor on the `feedback` agent's commands (target jumps) gives a
-    policy that reaches the jumped targets: the form holds the re-planning law."""
-    from agents import make
+    """Cloning the `feedback` agent's commands on target jumps into the gain actor (the
+    training's own ``imitate`` path) gives a policy that reaches the jumped targets: the form
+    holds the re-planning law."""
+    from agents import training
 
-    env = gym.make(ARM)
-    feedback = make("feedback", env)
-    rng = np.random.default_rng(0)
-    states, commands = [], []
-    for episode in range(30):
-        obs, _ = env.reset(seed=episode)
-        done = False
-        while not done:
-            command = feedback.predict(obs)[0]
-            states.append(obs)
-            commands.append(command)
-            # a little noise, so the regression sees states off the feedback agent's path
-            obs, _, term, trunc, _ = env.step(np.clip(command + 0.05 * rng.normal(size=2), -1, 1))
-            done = term or trunc
-    x = th.as_tensor(np.array(states), dtype=th.float32)
-    y = th.as_tensor(np.array(commands), dtype=th.float32)
+    x, y = training.imitation_data(ARM, {}, "feedback", episodes=30, noise=0.05, seed=0)
     model = make_model(time_features=16, time_scaling=1.0)
-    ext = model.policy.mlp_extractor
-    th.manual_seed(0)
-    optimizer = th.optim.Adam(ext.actor.parameters(), lr=3e-3)
-    iterations = 2000
-    decay = th.optim.lr_scheduler.LambdaLR(optimizer, lambda i: 1.0 - i / iterations)
-    for _ in range(iterations):
-        optimizer.zero_grad()
-        loss = ((ext.forward_actor(x)[:, :2] - y) ** 2).mean()
-        loss.backward()
-        optimizer.step()
-        decay.step()
-    assert loss.item() < 0.05 * y.var().item()
+    critic = {k: v.clone() for k, v in model.policy.state_dict().items() if "critic" in k}
+    result = training.imitate(model.policy, x, y, iterations=2000)
+    assert result["samples"] == len(x) and result["loss"] < 0.05 * result["command_variance"]
+    assert result["loss"] < 0.05 * result["initial_loss"]
+    state = model.policy.state_dict()
+    assert critic and all(th.equal(state[k], v) for k, v in critic.items())  # actor only
+    env = gym.make(ARM)
     errors = []
     for episode in range(10):
         obs, _ = env.reset(seed=1000 + episode)
