@@ -606,6 +606,15 @@ def test_imitate_clones_the_teacher_before_ppo(tmp_path):
     ours = PPO.load(run / "model.zip", device="cpu").policy.state_dict()
     theirs = PPO.load(again / "model.zip", device="cpu").policy.state_dict()
     assert all(np.array_equal(ours[k].numpy(), theirs[k].numpy()) for k in ours)
+    # --resume continues the run: it does not clone again (the actor, frozen by the critic
+    # warm-up, keeps the first clone's parameters, and imitation.json is the first one's)
+    written = (run / "imitation.json").read_text()
+    training.train(resume=run, timesteps=512, progress_bar=False, evaluate=False, argv=["t"])
+    assert json.loads((run / "training.json").read_text())["steps"] == 512
+    resumed = PPO.load(run / "model.zip", device="cpu").policy.state_dict()
+    actor = [k for k in ours if k.startswith(training.ACTOR_PARAMETER_PREFIXES)]
+    assert actor and all(np.array_equal(ours[k].numpy(), resumed[k].numpy()) for k in actor)
+    assert (run / "imitation.json").read_text() == written
 
 
 @pytest.mark.parametrize(
