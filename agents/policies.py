@@ -436,10 +436,8 @@ class ArmGainExtractor(nn.Module):
         # the power of the time to go of each state entry (activations: none) and whether the
         # amplitude multiplies it (the hand's errors)
         powers = [0.0, 0.0, 3.0, 3.0, 2.0, 2.0, 1.0, 1.0]
-        self.register_buffer("powers", th.tensor(powers), persistent=False)
         self.register_buffer("negative_powers", -th.tensor(powers), persistent=False)
         self.register_buffer("hand", th.tensor([p > 0 for p in powers]), persistent=False)
-        self.register_buffer("ones", th.ones(len(powers)), persistent=False)
         frequencies = _clock_frequencies(self.time_features)
         self.register_buffer("frequencies", frequencies, persistent=False)
         self.n_state = len(state)
@@ -470,7 +468,7 @@ class ArmGainExtractor(nn.Module):
         joints, rest = self.context_slices
         out = self.actor(th.cat([obs[:, joints], obs[:, rest], features], dim=1))
         amplitude = obs[:, self.amplitude_index, None]
-        scale = th.where(self.hand, amplitude, self.ones)
+        scale = th.where(self.hand, amplitude, 1.0)
         if self.time_scaling is not None:
             tau = th.clamp(obs[:, self.tau_index, None] + self.time_scaling, min=self.tau_floor)
             scale = scale * tau**self.negative_powers

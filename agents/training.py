@@ -1047,6 +1047,7 @@ def imitation_options(hyperparams: Mapping[str, Any], env_id: str) -> dict[str, 
             raise ValueError(f"{', '.join(extra)} need imitate (an agent name)")
         return None
     from agents.registry import agents_for
+    from envs import _checks
 
     names = [n for n in agents_for(env_id) if n != "ppo"]
     if teacher not in names:
@@ -1063,15 +1064,13 @@ def imitation_options(hyperparams: Mapping[str, Any], env_id: str) -> dict[str, 
         options[key] = int(number)
     noise = hyperparams.get("imitate_noise")
     noise = IMITATION_DEFAULTS["imitate_noise"] if noise is None else noise
-    number = _number(noise)
-    if not 0.0 <= number <= 1.0:  # NaN fails too
-        raise ValueError(f"imitate_noise must be a number in [0, 1], got {noise!r}")
-    options["imitate_noise"] = number
+    options["imitate_noise"] = _checks.probability("imitate_noise", noise)
     return options
 
 
 def _number(value: Any) -> float:
-    """A YAML value as a float; NaN for anything that is not a number (True, "3", None, [3])."""
+    """A YAML count as a float (so that 2e3 and 2000 both pass); NaN for anything that is not a
+    number (True, "3", None, [3])."""
     if isinstance(value, (bool, str)):
         return float("nan")
     try:
@@ -1144,18 +1143,21 @@ def imitate(policy, observations: np.ndarray, commands: np.ndarray, iterations: 
     obs = th.as_tensor(observations, dtype=th.float32)
     target = th.as_tensor(commands, dtype=th.float32)
     optimizer = th.optim.Adam(params, lr=IMITATION_RATE)
+
+    def squared_error() -> th.Tensor:
+        return ((policy.get_distribution(obs).distribution.mean - target) ** 2).mean()
+
     with th.no_grad():
-        initial = float(((policy.get_distribution(obs).distribution.mean - target) ** 2).mean())
+        initial = float(squared_error())
     for i in range(iterations):
         for group in optimizer.param_groups:
             group["lr"] = IMITATION_RATE * (1.0 - i / iterations)
-        mean = policy.get_distribution(obs).distribution.mean
-        loss = ((mean - target) ** 2).mean()
+        loss = squared_error()
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
     with th.no_grad():
-        final = float(((policy.get_distribution(obs).distribution.mean - target) ** 2).mean())
+        final = float(squared_error())
     if not math.isfinite(final):
         raise FloatingPointError(
             f"imitate: the fit diverged (loss {final} after {iterations} steps)"

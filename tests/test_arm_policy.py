@@ -104,7 +104,7 @@ def test_hand_gains_scale_with_the_amplitude_and_the_time_to_go(tmp_path):
         scaled.predict(obs.numpy(), deterministic=True)[0],
         rtol=1e-6,
     )
-    assert "mlp_extractor.powers" not in scaled.policy.state_dict()  # derived, not saved
+    assert "mlp_extractor.negative_powers" not in scaled.policy.state_dict()  # derived, not saved
 
 
 def test_state_dependent_noise_and_bad_settings():

@@ -632,7 +632,7 @@ def test_imitate_clones_the_teacher_before_ppo(tmp_path):
         ({"imitate": "feedback", "imitate_episodes": "10"}, "imitate_episodes must be"),
         (
             {"imitate": "feedback", "imitate_noise": -0.1},
-            r"imitate_noise must be a number in \[0, 1\]",
+            r"imitate_noise must be in \[0, 1\]",
         ),
         ({"imitate": "feedback", "imitate_noise": float("nan")}, "imitate_noise must be"),
         ({"imitate_episodes": 10}, "imitate_episodes need imitate"),
