@@ -123,6 +123,26 @@ class MinJerkAgent(PointAgent):
         return out
 
 
+def _riccati(order: int, steps: int, cost_weight: float, terminal_weight: float):
+    """The backward Riccati recursion of :func:`lq_solution`: (gains (N, n), P (N + 1, n, n))."""
+    phi, gamma = chain_integrator(order, 1.0 / steps)
+    r = cost_weight / (steps * cost_constant(order))
+    p = terminal_weight * np.eye(order)
+    gains = np.zeros((steps, order))
+    values = np.zeros((steps + 1, order, order))
+    values[steps] = p
+    for k in range(steps - 1, -1, -1):
+        pg = p @ gamma
+        denominator = r + gamma @ pg
+        gain = (pg @ phi) / denominator if denominator > 0 else np.zeros(order)
+        gains[k] = gain
+        closed = phi - np.outer(gamma, gain)
+        p = phi.T @ p @ closed
+        p = 0.5 * (p + p.T)
+        values[k] = p
+    return gains, values
+
+
 @lru_cache(maxsize=256)
 def lq_solution(order: int, steps: int, cost_weight: float, terminal_weight: float):
     """Finite-horizon LQ optimum of the point-mass reward, in units of A and D (per coordinate).
@@ -132,21 +152,79 @@ def lq_solution(order: int, steps: int, cost_weight: float, terminal_weight: flo
     P_N = terminal_weight * I). Returns (gains (N, n), P_0 (n, n)): u_k = -gains[k] e_k and the
     least cost from e_0 is e_0^T P_0 e_0.
     """
-    phi, gamma = chain_integrator(order, 1.0 / steps)
-    r = cost_weight / (steps * cost_constant(order))
-    p = terminal_weight * np.eye(order)
-    gains = np.zeros((steps, order))
-    for k in range(steps - 1, -1, -1):
-        pg = p @ gamma
-        denominator = r + gamma @ pg
-        gain = (pg @ phi) / denominator if denominator > 0 else np.zeros(order)
-        gains[k] = gain
-        closed = phi - np.outer(gamma, gain)
-        p = phi.T @ p @ closed
-        p = 0.5 * (p + p.T)
+    gains, values = _riccati(order, steps, cost_weight, terminal_weight)
+    p = values[0].copy()
     gains.setflags(write=False)
     p.setflags(write=False)
     return gains, p
+
+
+@lru_cache(maxsize=256)
+def jump_lq_solution(
+    order: int,
+    steps: int,
+    cost_weight: float,
+    terminal_weight: float,
+    probabilities: tuple[float, ...],
+    shift_mean: float,
+    shift_square: float,
+    side_square: float,
+):
+    """The optimum of the same reward when the target may jump (exact, in units of A and D).
+
+    ``probabilities[j]`` (j = 0..N) is the chance that the target jumps when the step index
+    becomes j; a jump moves the target by delta along the reach (E delta = ``shift_mean``,
+    E delta^2 = ``shift_square``) and sideways by a zero-mean amount (E |side|^2 =
+    ``side_square``), so the position error e^(0) drops by the move. After the jump nothing
+    is random, and the optimum is :func:`lq_solution`'s law from the new error. Before it,
+    the cost to go is quadratic with a linear term along the reach,
+    V_k(e) = e^T S_k e + 2 s_k^T e + c_k (per axis, e along the reach; the sideways axes have
+    no linear term), and the backward recursion mixes, at each step, the post-jump value
+    E V^post_{k+1}(e - delta 1) with weight h_{k+1} (the chance of a jump at k + 1 given none
+    so far) and V_{k+1} with weight 1 - h_{k+1}. Since the mode is known to an agent that
+    remembers its observations (the jump moves the error), this is the optimum over all
+    agents that do not foresee the jump.
+
+    Returns (gains (N, n), offsets (N,), S_0, s_0, c_0 (reach axis), c_side_0): before the
+    jump u_k = -gains[k] e_k - offsets[k] r along the reach direction r (unit, start to
+    target) and -gains[k] e_k sideways; the least expected cost from an error e_0 along the
+    reach is e_0^T S_0 e_0 + 2 s_0^T e_0 + c_0 + c_side_0.
+    """
+    phi, gamma = chain_integrator(order, 1.0 / steps)
+    r = cost_weight / (steps * cost_constant(order))
+    _, post = _riccati(order, steps, cost_weight, terminal_weight)
+    p = np.asarray(probabilities, dtype=np.float64)
+    if p.shape != (steps + 1,):
+        raise ValueError(f"probabilities must have {steps + 1} entries, got {p.shape}")
+    survival = 1.0 - np.concatenate([[0.0], np.cumsum(p[1:])])  # P(no jump by step k)
+    s_mat = terminal_weight * np.eye(order)
+    s_vec = np.zeros(order)
+    const, const_side = 0.0, 0.0
+    unit = np.zeros(order)
+    unit[0] = 1.0
+    gains = np.zeros((steps, order))
+    offsets = np.zeros(steps)
+    for k in range(steps - 1, -1, -1):
+        hazard = p[k + 1] / survival[k] if survival[k] > 1e-15 else 0.0
+        pc = post[k + 1] @ unit
+        mix = hazard * post[k + 1] + (1.0 - hazard) * s_mat
+        lin = -hazard * shift_mean * pc + (1.0 - hazard) * s_vec
+        mg = mix @ gamma
+        denominator = r + gamma @ mg
+        row = mg @ phi  # gamma^T M phi (M symmetric)
+        b = gamma @ lin
+        gain = row / denominator if denominator > 0 else np.zeros(order)
+        offset = b / denominator if denominator > 0 else 0.0
+        gains[k] = gain
+        offsets[k] = offset
+        s_mat = phi.T @ mix @ phi - np.outer(row, gain)
+        s_mat = 0.5 * (s_mat + s_mat.T)
+        s_vec = phi.T @ lin - row * offset
+        const = hazard * shift_square * (unit @ pc) + (1.0 - hazard) * const - b * offset
+        const_side = hazard * side_square * (unit @ pc) + (1.0 - hazard) * const_side
+    for array in (gains, offsets, s_mat, s_vec):
+        array.setflags(write=False)
+    return gains, offsets, s_mat, s_vec, float(const), float(const_side)
 
 
 def optimal_action_gains(config: PointReachConfig, steps: int) -> np.ndarray:
@@ -172,14 +250,41 @@ class OptimalAgent(PointAgent):
     The point mass is linear and the reward quadratic up to the potential-based progress term,
     which adds a constant to every return; so the LQ feedback u_k = -K_k e_k maximises the
     expected return, and :meth:`predicted_return` gives its value before the episode is run.
-    On variants it is the optimum given what it sees (it does not know of future jumps or pushes).
+
+    With ``target_jump`` it knows the task's jump statistics (when and how far the target may
+    jump, not where it goes) and plays :func:`jump_lq_solution`: before the jump it hedges
+    towards where the target is expected to be; it notices the jump when the observed error
+    departs from the one its own input predicts, and from then on plays the nominal law to the
+    new target. That is the optimum of the expected return over every agent without foresight
+    of the jump. Pushes (``perturbation``) it takes as they come: it does not anticipate the
+    rest of a pulse once one has started.
     """
 
     name = "optimal"
 
+    #: Departure (units of A) of the observed position error from the predicted one that
+    #: marks a jump: float32 rounding is about 1e-6; a jump by an angle a moves it by 2 sin(a/2).
+    JUMP_TOLERANCE = 1e-4
+
+    def __init__(self, config: PointReachConfig):
+        super().__init__(config)
+        self._memory: dict[int, dict[str, Any]] = {}
+
     def _solution(self, steps: int):
         weights = self.config.weights
         return lq_solution(self.order, int(steps), weights.cost_weight, weights.terminal_weight)
+
+    def _jump_solution(self, steps: int):
+        cfg, weights = self.config, self.config.weights
+        probabilities = tuple(float(x) for x in cfg.jump_step_probabilities(int(steps)))
+        return jump_lq_solution(
+            self.order,
+            int(steps),
+            weights.cost_weight,
+            weights.terminal_weight,
+            probabilities,
+            *cfg.jump_shift_moments(),
+        )
 
     def normalised_input(self, observation, episode_start):
         error, steps_left, steps = self.decode(observation)
@@ -187,16 +292,51 @@ class OptimalAgent(PointAgent):
         for i in range(observation.shape[0]):
             gains, _ = self._solution(steps[i])
             k = min(int(steps[i] - steps_left[i]), steps[i] - 1)
-            out[i] = -gains[k] @ error[i]
+            if self.config.target_jump:
+                out[i] = self._jump_input(i, error[i], k, int(steps[i]), episode_start)
+            else:
+                out[i] = -gains[k] @ error[i]
         return out
 
+    def _jump_input(self, i: int, error: np.ndarray, k: int, steps: int, episode_start):
+        """Input of row ``i`` at step ``k``: the hedged law until the jump is seen, then K_k."""
+        first = k == 0 or (episode_start is not None and episode_start[i % len(episode_start)])
+        memory = self._memory.get(i)
+        if first or memory is None or memory["steps"] != steps or memory["step"] != k - 1:
+            distance = np.linalg.norm(error[0])
+            reach = -error[0] / distance if distance > 0 else np.zeros(self.dim)
+            memory = {"steps": steps, "reach": reach, "jumped": False}
+        else:
+            phi, gamma = chain_integrator(self.order, 1.0 / steps)
+            predicted = phi @ memory["error"] + np.outer(gamma, memory["input"])
+            if np.abs(error[0] - predicted[0]).max() > self.JUMP_TOLERANCE:
+                memory["jumped"] = True
+        if memory["jumped"]:
+            gains, _ = self._solution(steps)
+            value = -gains[k] @ error
+        else:
+            gains, offsets, *_ = self._jump_solution(steps)
+            value = -gains[k] @ error - offsets[k] * memory["reach"]
+        # What the environment applies (the action is clipped to [-1, 1]).
+        applied = np.clip(value / self.input_per_action, -1.0, 1.0) * self.input_per_action
+        memory.update(step=k, error=error.copy(), input=applied)
+        self._memory[i] = memory
+        return value
+
     def predicted_return(self, observation: np.ndarray) -> float:
-        """The return this agent will earn from a first observation (no jump or push)."""
+        """The (expected, under target jumps) return this agent earns from a first observation."""
         error, _, steps = self.decode(np.asarray(observation)[None])
-        _, p = self._solution(steps[0])
         e = error[0]
-        lq_cost = float(np.einsum("id,ij,jd->", e, p, e))
         shaping = self.config.weights.progress_weight * float(np.linalg.norm(e[0]))
+        if self.config.target_jump:
+            _, _, s_mat, s_vec, const, const_side = self._jump_solution(steps[0])
+            distance = np.linalg.norm(e[0])
+            reach = -e[0] / distance if distance > 0 else np.zeros(self.dim)
+            along = e @ reach
+            lq_cost = float(np.einsum("id,ij,jd->", e, s_mat, e)) + 2.0 * float(s_vec @ along)
+            return shaping - lq_cost - const - const_side
+        _, p = self._solution(steps[0])
+        lq_cost = float(np.einsum("id,ij,jd->", e, p, e))
         return shaping - lq_cost
 
 

@@ -98,7 +98,7 @@ def test_feedback_recovers_from_pushes():
         assert mj["metrics"]["success"] == 0.0
 
 
-@pytest.mark.parametrize("env_id", envs.POINT_ENV_IDS)
+@pytest.mark.parametrize("env_id", [i for i in envs.POINT_ENV_IDS if "TargetJump" not in i])
 def test_optimal_return_is_the_best_and_as_predicted(env_id):
     env = gym.make(env_id)
     optimal = agents.make("optimal", env)
@@ -112,6 +112,133 @@ def test_optimal_return_is_the_best_and_as_predicted(env_id):
         for name, agent in others.items():
             value, _, _ = run_episode(env, agent, seed)
             assert best >= value - 1e-9, (name, seed)
+
+
+def test_optimal_under_target_jumps_earns_its_predicted_expected_return():
+    # Under jumps the optimum is one of the expected return: a single episode may favour
+    # another agent (feedback, which does not hedge, wins when the jump is small), the mean
+    # may not. The realised mean must match the predicted expectation within sampling error.
+    env = gym.make("MinJerk/PointReach2D-TargetJump-v0")
+    optimal = agents.make("optimal", env)
+    others = {name: agents.make(name, env) for name in ("feedback", "min_jerk", "zero")}
+    episodes = 600
+    best, predicted = np.zeros(episodes), np.zeros(episodes)
+    for seed in range(episodes):
+        best[seed], info, first_obs = run_episode(env, optimal, seed)
+        predicted[seed] = optimal.predicted_return(first_obs)
+        assert info["metrics"]["endpoint_error"] <= 0.02 * info["metrics"]["amplitude"]
+    gap = best - predicted
+    assert abs(gap.mean()) <= 4 * gap.std() / np.sqrt(episodes)
+    for name, agent in others.items():
+        values = np.array([run_episode(env, agent, seed)[0] for seed in range(200)])
+        paired = best[:200] - values
+        # feedback, the closest, is 1.4 below on average (standard error of the mean 0.1)
+        assert paired.mean() > 0.5 + 4 * paired.std() / np.sqrt(200), name
+
+
+def _scenario_optimum(order, steps, r, w, e0, probabilities, shifts):
+    """Brute force: the least expected cost over a shared pre-jump input sequence and one
+    continuation per (jump step j, shift delta) scenario, as one least-squares problem."""
+    phi, gamma = chain_integrator(order, 1.0 / steps)
+    powers = [np.linalg.matrix_power(phi, m) for m in range(steps + 1)]
+    unit = np.eye(order)[0]
+    scenarios = [(j, d, pj * wd) for j, pj in enumerate(probabilities) if pj for d, wd in shifts]
+    scenarios.append((steps + 1, 0.0, 1.0 - sum(probabilities)))  # no jump
+    width = steps + sum(steps - j for j, _, _ in scenarios if j <= steps)
+    rows, rhs, column = [], [], steps
+    for j, delta, weight in scenarios:
+        root = np.sqrt(weight)
+        own = {}
+        for t in range(steps):
+            row = np.zeros(width)
+            if t < j:
+                row[t] = np.sqrt(r) * root
+            else:
+                own[t] = column + t - j
+                row[own[t]] = np.sqrt(r) * root
+            rows.append(row)
+            rhs.append(0.0)
+        # e_N = Phi^N e0 + sum_t Phi^(N-1-t) Gamma u_t - Phi^(N-j) unit delta
+        drift = powers[steps] @ e0
+        if j <= steps:
+            drift = drift - powers[steps - j] @ unit * delta
+        block = np.zeros((order, width))
+        for t in range(steps):
+            block[:, own.get(t, t)] = powers[steps - 1 - t] @ gamma
+        rows.extend(np.sqrt(w) * root * block)
+        rhs.extend(-np.sqrt(w) * root * drift)
+        if j <= steps:
+            column += steps - j
+    a, b = np.array(rows), np.array(rhs)
+    z, *_ = np.linalg.lstsq(a, b, rcond=None)
+    return float(np.sum((a @ z - b) ** 2)), z[0]
+
+
+def test_jump_lq_solution_is_the_scenario_optimum():
+    from agents.point_baselines import jump_lq_solution, lq_solution
+
+    order, steps, cost_weight, terminal_weight = 3, 8, 1.0, 50.0
+    r = cost_weight / (steps * 720)
+    probabilities = (0.0, 0.0, 0.3, 0.25, 0.0, 0.2, 0.0, 0.0, 0.05)  # 0.2: no jump
+    reach_shifts = [(-0.3, 0.5), (-0.9, 0.5)]
+    side_shifts = [(0.7, 0.5), (-0.7, 0.5)]
+    mean = sum(d * wd for d, wd in reach_shifts)
+    square = sum(d * d * wd for d, wd in reach_shifts)
+    side = sum(d * d * wd for d, wd in side_shifts)
+    gains, offsets, s_mat, s_vec, const, const_side = jump_lq_solution(
+        order, steps, cost_weight, terminal_weight, probabilities, mean, square, side
+    )
+    e0 = np.array([-1.0, 0.0, 0.0])
+    reach_cost, first_input = _scenario_optimum(
+        order, steps, r, terminal_weight, e0, probabilities, reach_shifts
+    )
+    side_cost, side_input = _scenario_optimum(
+        order, steps, r, terminal_weight, np.zeros(3), probabilities, side_shifts
+    )
+    assert e0 @ s_mat @ e0 + 2 * s_vec @ e0 + const == pytest.approx(reach_cost, rel=1e-9)
+    assert const_side == pytest.approx(side_cost, rel=1e-9)
+    assert -gains[0] @ e0 - offsets[0] == pytest.approx(first_input, rel=1e-9)
+    assert abs(side_input) < 1e-12
+    # No jump at all: the nominal law and value.
+    nominal_gains, p0 = lq_solution(order, steps, cost_weight, terminal_weight)
+    gains, offsets, s_mat, s_vec, const, const_side = jump_lq_solution(
+        order, steps, cost_weight, terminal_weight, (0.0,) * (steps + 1), mean, square, side
+    )
+    np.testing.assert_allclose(gains, nominal_gains, rtol=1e-12)
+    np.testing.assert_allclose(s_mat, p0, rtol=1e-12)
+    assert not np.any(offsets) and not np.any(s_vec) and const == const_side == 0.0
+
+
+def test_jump_statistics_match_the_environment_draws():
+    from envs.point_reach import PointReachBatch, PointReachConfig
+    from envs.reaching import DRAWS_PER_EPISODE
+
+    cfg = PointReachConfig(
+        dim=3,
+        duration_range=(0.37, 0.37),
+        target_jump=True,
+        jump_window=(0.0, 0.33),
+        jump_angle_range_deg=(10.0, 120.0),
+        jump_probability=0.7,
+    )
+    copies = 40000
+    batch = PointReachBatch(cfg, copies, record=False)
+    batch.reset(np.arange(copies), np.random.default_rng(0).random((copies, DRAWS_PER_EPISODE)))
+    probabilities = cfg.jump_step_probabilities(37)
+    assert probabilities.sum() == pytest.approx(0.7, rel=1e-12)
+    counts = np.bincount(batch.jump_step[batch.jump_step >= 0], minlength=38) / copies
+    se = np.sqrt(probabilities * (1 - probabilities) / copies)
+    assert np.all(np.abs(counts - probabilities) <= 4 * se + 1e-12)
+    jumped = batch.jump_step >= 0
+    reach = batch.target[jumped] - batch.start[jumped]
+    moved = (batch.jump_target[jumped] - batch.target[jumped]) / batch.amplitude[jumped, None]
+    unit = reach / np.linalg.norm(reach, axis=1, keepdims=True)
+    along = np.einsum("bd,bd->b", moved, unit)
+    side = moved - along[:, None] * unit
+    draws = (along, along**2, np.einsum("bd,bd->b", side, side))
+    for value, sample in zip(cfg.jump_shift_moments(), draws):
+        assert abs(sample.mean() - value) <= 4 * sample.std() / np.sqrt(len(sample))
+    assert np.abs(side.mean(axis=0)).max() <= 4 * side.std() / np.sqrt(len(side))
 
 
 def test_optimal_is_optimal_against_perturbed_plans():
