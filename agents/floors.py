@@ -102,6 +102,7 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
     episodes); its median is that optimum's median, not a bound on every agent's median.
     """
     import agents
+    from agents.training import run_episodes
 
     count = _checks.integer("episodes", episodes, 1)
     seed = _checks.integer("seed", seed, 0)
@@ -118,20 +119,11 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
         "jump_probability": getattr(config, "jump_probability", 1.0),
         "terminal_weight": HARD_TERMINAL_WEIGHT,
     }
-    env = gym.make("MinJerk/PointReach2D-TargetJump-v0", **kwargs)
+    point_id = "MinJerk/PointReach2D-TargetJump-v0"
+    env = gym.make(point_id, **kwargs)
     try:
         optimal = agents.make("optimal", env)
-        ratios = np.zeros(count)
-        for j in range(count):
-            obs, _ = env.reset(seed=seed + j)
-            start = True
-            while True:
-                action, _ = optimal.predict(obs, episode_start=np.array([start]))
-                start = False
-                obs, _, terminated, truncated, info = env.step(action)
-                if terminated or truncated:
-                    break
-            ratios[j] = info["metrics"]["jerk_ratio"]
-        return ratios
     finally:
         env.close()
+    records = run_episodes(optimal, point_id, count, seed, kwargs)
+    return np.array([r["jerk_ratio"] for r in records])

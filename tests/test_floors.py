@@ -9,25 +9,13 @@ import pytest
 import agents
 import envs  # noqa: F401  (registers the suite)
 from agents.floors import jump_floor, push_onset_floor
+from agents.training import run_episodes
 from envs.analytic import discrete_min_jerk_cost
 
 
 def mean_ratio(env_id: str, name: str, episodes: int, seed: int) -> float:
-    env = gym.make(env_id)
-    agent = agents.make(name, env)
-    ratios = []
-    for j in range(episodes):
-        obs, _ = env.reset(seed=seed + j)
-        start = True
-        while True:
-            action, _ = agent.predict(obs, episode_start=np.array([start]))
-            start = False
-            obs, _, terminated, truncated, info = env.step(action)
-            if terminated or truncated:
-                break
-        ratios.append(info["metrics"]["jerk_ratio"])
-    env.close()
-    return float(np.mean(ratios))
+    agent = agents.make(name, env_id)
+    return float(np.mean([r["jerk_ratio"] for r in run_episodes(agent, env_id, episodes, seed)]))
 
 
 @pytest.mark.parametrize("fraction, angle", [(0.3, 60.0), (0.1, 90.0)])
