@@ -251,24 +251,35 @@ class OptimalAgent(PointAgent):
     which adds a constant to every return; so the LQ feedback u_k = -K_k e_k maximises the
     expected return, and :meth:`predicted_return` gives its value before the episode is run.
 
-    With ``target_jump`` it knows the task's jump statistics (when and how far the target may
-    jump, not where it goes) and plays :func:`jump_lq_solution`: before the jump it hedges
-    towards where the target is expected to be; it notices the jump when the observed error
-    departs from the one its own input predicts, and from then on plays the nominal law to the
-    new target. That is the optimum of the expected return over every agent without foresight
-    of the jump. Pushes (``perturbation``) it takes as they come: it does not anticipate the
-    rest of a pulse once one has started.
+    It knows the task's published statistics and remembers what it saw in the episode:
+
+    - ``target_jump``: it plays :func:`jump_lq_solution`, which hedges towards where the
+      target is expected to be, until it sees the jump (the observed position error departs
+      from the one its input predicts), then the nominal law to the new target;
+    - ``perturbation``: a push adds the pulse's jerk to the agent's, and the reward scores the
+      sum, so once the push is seen (the first pulse step moves the state off the prediction,
+      which gives its direction and size) the rest of the pulse is known and cancelled: the
+      sum plays the nominal law. Before it, the push's direction is symmetric, and the nominal
+      law is the optimum (certainty equivalence); no agent can cancel the first step.
+
+    That is the optimum of the expected return over every agent without foresight of the jump
+    or push (up to the action's bound, which the LQ law ignores; it is not reached here).
     """
 
     name = "optimal"
 
-    #: Departure (units of A) of the observed position error from the predicted one that
-    #: marks a jump: float32 rounding is about 1e-6; a jump by an angle a moves it by 2 sin(a/2).
-    JUMP_TOLERANCE = 1e-4
+    #: Departure (units of A and D) of the observed error from the predicted one that marks
+    #: a jump or a push: float32 rounding is about 1e-6; a jump by an angle a moves the
+    #: position error by 2 sin(a/2), and a push moves every component.
+    DEPARTURE_TOLERANCE = 1e-4
 
     def __init__(self, config: PointReachConfig):
         super().__init__(config)
         self._memory: dict[int, dict[str, Any]] = {}
+        self._tracks = config.target_jump or config.perturbation
+        if config.perturbation:
+            profile = np.asarray(config.pulse_profile, dtype=np.float64)
+            self._pulse_shape = profile / profile[0]
 
     def _solution(self, steps: int):
         weights = self.config.weights
@@ -290,41 +301,56 @@ class OptimalAgent(PointAgent):
         error, steps_left, steps = self.decode(observation)
         out = np.zeros((observation.shape[0], self.dim))
         for i in range(observation.shape[0]):
-            gains, _ = self._solution(steps[i])
             k = min(int(steps[i] - steps_left[i]), steps[i] - 1)
-            if self.config.target_jump:
-                out[i] = self._jump_input(i, error[i], k, int(steps[i]), episode_start)
+            if self._tracks:
+                out[i] = self._tracked_input(i, error[i], k, int(steps[i]), episode_start)
             else:
+                gains, _ = self._solution(steps[i])
                 out[i] = -gains[k] @ error[i]
         return out
 
-    def _jump_input(self, i: int, error: np.ndarray, k: int, steps: int, episode_start):
-        """Input of row ``i`` at step ``k``: the hedged law until the jump is seen, then K_k."""
+    def _tracked_input(self, i: int, error: np.ndarray, k: int, steps: int, episode_start):
+        """Input of row ``i`` at step ``k``, from what the row has seen since its episode began."""
         first = k == 0 or (episode_start is not None and episode_start[i % len(episode_start)])
         memory = self._memory.get(i)
         if first or memory is None or memory["steps"] != steps or memory["step"] != k - 1:
             distance = np.linalg.norm(error[0])
             reach = -error[0] / distance if distance > 0 else np.zeros(self.dim)
-            memory = {"steps": steps, "reach": reach, "jumped": False}
+            memory = {"steps": steps, "reach": reach, "jumped": False, "pushes": [], "seen": False}
         else:
             phi, gamma = chain_integrator(self.order, 1.0 / steps)
-            predicted = phi @ memory["error"] + np.outer(gamma, memory["input"])
-            if np.abs(error[0] - predicted[0]).max() > self.JUMP_TOLERANCE:
+            total = memory["input"] + memory["push"]
+            departure = error - (phi @ memory["error"] + np.outer(gamma, total))
+            tolerance = self.DEPARTURE_TOLERANCE
+            if self.config.perturbation and np.abs(departure[-1]).max() > tolerance:
+                # A jump moves only the position error; a push's first step moves them all.
+                if not memory["seen"]:
+                    first_step = gamma @ departure / (gamma @ gamma)
+                    memory["pushes"] = [first_step * c for c in self._pulse_shape[1:]]
+                    memory["seen"] = True
+            elif self.config.target_jump and np.abs(departure[0]).max() > tolerance:
                 memory["jumped"] = True
-        if memory["jumped"]:
-            gains, _ = self._solution(steps)
-            value = -gains[k] @ error
-        else:
+        push = memory["pushes"].pop(0) if memory["pushes"] else np.zeros(self.dim)
+        if self.config.target_jump and not memory["jumped"]:
             gains, offsets, *_ = self._jump_solution(steps)
             value = -gains[k] @ error - offsets[k] * memory["reach"]
+        else:
+            gains, _ = self._solution(steps)
+            value = -gains[k] @ error
+        value = value - push
         # What the environment applies (the action is clipped to [-1, 1]).
         applied = np.clip(value / self.input_per_action, -1.0, 1.0) * self.input_per_action
-        memory.update(step=k, error=error.copy(), input=applied)
+        memory.update(step=k, error=error.copy(), input=applied, push=push)
         self._memory[i] = memory
         return value
 
     def predicted_return(self, observation: np.ndarray) -> float:
-        """The (expected, under target jumps) return this agent earns from a first observation."""
+        """The return this agent earns from a first observation.
+
+        Exact on the plain task; under target jumps its expectation. A push's cost depends
+        on the amplitude and duration in metres and seconds, which the observation does not
+        give, so under pushes this is the return of an episode without one.
+        """
         error, _, steps = self.decode(np.asarray(observation)[None])
         e = error[0]
         shaping = self.config.weights.progress_weight * float(np.linalg.norm(e[0]))

@@ -8,6 +8,7 @@ import pytest
 
 import agents
 import envs
+from agents.point_baselines import _riccati, jump_lq_solution, lq_solution
 from envs.analytic import chain_integrator, discrete_min_jerk_cost, discrete_transfer_cost
 
 SEED_OPTIONS = {"start": [0.0], "target": [0.1], "duration": 0.5}
@@ -136,6 +137,38 @@ def test_optimal_under_target_jumps_earns_its_predicted_expected_return():
         assert paired.mean() > 0.5 + 4 * paired.std() / np.sqrt(200), name
 
 
+def test_optimal_cancels_a_push_once_it_has_seen_it():
+    # The reward scores the sum of the agent's jerk and the push's, so once the first pulse
+    # step has shown the push, the optimum cancels the rest and the sum plays the nominal
+    # law: the episode costs the nominal value plus what the unforeseeable first step adds.
+    env = gym.make("MinJerk/PointReach2D-Perturbed-v0")
+    cfg = env.unwrapped.config
+    optimal = agents.make("optimal", env)
+    feedback = agents.make("feedback", env)
+    phi, gamma = chain_integrator(3, 1.0 / 50)
+    gains, values = _riccati(3, 50, cfg.weights.cost_weight, cfg.weights.terminal_weight)
+    r = cfg.weights.cost_weight / (50 * 720)
+    for seed in range(10):
+        value, info, first_obs = run_episode(env, optimal, seed)
+        direction = env.unwrapped._batch.pulse_direction[0]
+        m = info["metrics"]
+        onset = round(m["perturbation_time"] / cfg.control_step)
+        push = cfg.pulse_profile[0] * m["duration"] ** 3 / m["amplitude"] * direction
+        e = first_obs[:6].astype(np.float64).reshape(3, 2)
+        for k in range(onset):
+            e = phi @ e + np.outer(gamma, -gains[k] @ e)
+        u = -gains[onset] @ e
+        after = phi @ e + np.outer(gamma, u)
+        shift = np.outer(gamma, push)
+        p = values[onset + 1]
+        extra = r * (2 * u @ push + push @ push)
+        extra += 2 * np.einsum("id,ij,jd->", shift, p, after) + np.einsum(
+            "id,ij,jd->", shift, p, shift
+        )
+        assert value == pytest.approx(optimal.predicted_return(first_obs) - extra, abs=1e-5)
+        assert value > run_episode(env, feedback, seed)[0]
+
+
 def _scenario_optimum(order, steps, r, w, e0, probabilities, shifts):
     """Brute force: the least expected cost over a shared pre-jump input sequence and one
     continuation per (jump step j, shift delta) scenario, as one least-squares problem."""
@@ -175,8 +208,6 @@ def _scenario_optimum(order, steps, r, w, e0, probabilities, shifts):
 
 
 def test_jump_lq_solution_is_the_scenario_optimum():
-    from agents.point_baselines import jump_lq_solution, lq_solution
-
     order, steps, cost_weight, terminal_weight = 3, 8, 1.0, 50.0
     r = cost_weight / (steps * 720)
     probabilities = (0.0, 0.0, 0.3, 0.25, 0.0, 0.2, 0.0, 0.0, 0.05)  # 0.2: no jump
