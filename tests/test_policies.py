@@ -269,7 +269,8 @@ def test_gain_schedule_gives_the_mean_action(env_id, time_scaling):
 def test_optimal_action_gains_are_the_optimal_agents_law():
     from agents import make
 
-    env = gym.make("MinJerk/PointReach2D-TargetJump-v0")  # action_scale 8
+    # action_scale 8; without the jump, whose optimum hedges (tests/test_point_agents.py)
+    env = gym.make("MinJerk/PointReach2D-TargetJump-v0", target_jump=False)
     config, steps = env.unwrapped.config, 50
     agent = make("optimal", env)
     gains = optimal_action_gains(config, steps)
