@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 #: Every agent name of the suite, in report order.
-AGENT_NAMES = ("optimal", "feedback", "min_jerk", "ppo", "zero")
+AGENT_NAMES = ("optimal", "informed", "feedback", "min_jerk", "ppo", "zero")
 
 
 @runtime_checkable
@@ -80,12 +80,13 @@ def _family(config: Any) -> str:
 def agents_for(env: Any) -> tuple[str, ...]:
     """The agent names that apply to a task.
 
-    ``optimal`` is defined for the point mass only; tasks of other families (a user's new
-    environment) get ``zero`` and ``ppo``.
+    ``optimal`` is defined for the point mass only, ``informed`` (its counterpart under
+    pushes) for the arm only; tasks of other families (a user's new environment) get
+    ``zero`` and ``ppo``.
     """
     family = _family(_task_config(env))
     if family == "point":
-        return AGENT_NAMES
+        return tuple(n for n in AGENT_NAMES if n != "informed")
     if family == "arm":
         return tuple(n for n in AGENT_NAMES if n != "optimal")
     return ("ppo", "zero")

@@ -39,9 +39,10 @@ TABLE_COLUMNS = (
     ("sparc", "SPARC", 1.0, "{:.3f}"),
     ("return", "return", 1.0, "{:.3f}"),
 )
-AGENT_ORDER = ("optimal", "feedback", "min_jerk", "ppo", "zero")
+AGENT_ORDER = ("optimal", "informed", "feedback", "min_jerk", "ppo", "zero")
 AGENT_COLOURS = {
     "optimal": "k",
+    "informed": "tab:purple",
     "feedback": "tab:blue",
     "min_jerk": "tab:orange",
     "ppo": "tab:green",

@@ -52,12 +52,14 @@ def centre_out():
 
 
 def test_agents_are_registered_for_the_arm():
-    assert set(ARM_AGENTS) == {"min_jerk", "feedback", "zero"}
+    assert set(ARM_AGENTS) == {"min_jerk", "feedback", "informed", "zero"}
     env = gym.make("MinJerk/ArmReach-v0")
     assert isinstance(agents.make("min_jerk", env), MinJerkAgent)
     assert isinstance(agents.make("feedback", env.unwrapped), FeedbackAgent)
     assert isinstance(agents.make("zero", "MinJerk/ArmReach-Perturbed-v0"), ZeroAgent)
     assert "optimal" not in agents.agents_for(env)
+    assert "informed" in agents.agents_for(env)
+    assert "informed" not in agents.agents_for("MinJerk/PointReach2D-Perturbed-v0")
     with pytest.raises(ValueError, match="agent must be one of"):
         agents.make("optimal", env)
     with pytest.raises(ValueError, match="takes no options"):
@@ -114,6 +116,38 @@ def test_perturbed_feedback_reaches_the_target(seed):
     info, _ = _run(env, agents.make("feedback", env), seed=seed)
     assert info["metrics"]["endpoint_error"] < 2e-3
     assert info["metrics"]["jerk_ratio"] > 1.0  # the push adds jerk
+
+
+def test_under_pushes_the_observer_and_the_pulse_shape_cut_the_jerk():
+    # feedback's disturbance observer keeps the hand on its plan (the push acts through its
+    # change over each step); informed also cancels the rest of the known pulse, so it comes
+    # near the floor of the push's unforeseeable first step (agents.floors).
+    from agents.floors import push_onset_floor
+    from agents.training import run_episodes
+
+    env_id = "MinJerk/ArmReach-Perturbed-v0"
+    ratios = {}
+    for name in ("min_jerk", "feedback", "informed"):
+        records = run_episodes(agents.make(name, env_id), env_id, 12, 0)
+        assert all(r["success"] == 1.0 for r in records), name
+        ratios[name] = np.mean([r["jerk_ratio"] for r in records])
+    floor = push_onset_floor(env_id, 12, 0).mean()
+    assert floor < ratios["informed"] < floor + 1.0 < ratios["feedback"] < ratios["min_jerk"]
+
+
+def test_informed_is_feedback_where_nothing_pushes():
+    env = gym.make("MinJerk/ArmReach-TargetJump-v0")
+    plain, informed = agents.make("feedback", env), agents.make("informed", env)
+    obs, _ = env.reset(seed=4)
+    start = True
+    for _ in range(50):
+        a, _ = plain.predict(obs, episode_start=np.array([start]))
+        b, _ = informed.predict(obs, episode_start=np.array([start]))
+        start = False
+        np.testing.assert_array_equal(a, b)
+        obs, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            break
 
 
 def test_the_push_deflects_the_arm_that_does_not_correct():

@@ -66,7 +66,7 @@ def test_push_onset_floor_of_the_arm_lies_below_every_agent():
     env_id = "MinJerk/ArmReach-Perturbed-v0"
     floors = push_onset_floor(env_id, 12, 0)
     assert np.all(floors > 1.0)
-    for name in ("min_jerk", "feedback", "ppo"):
+    for name in ("min_jerk", "feedback", "informed", "ppo"):
         assert mean_ratio(env_id, name, 12, 0) > floors.mean(), name
 
 
