@@ -190,15 +190,16 @@ class FeedbackAgent(ArmAgent):
     filter). It follows target jumps and recovers from pushes. In a hold after the movement it
     holds the target with the joint-space feedback of ``min_jerk``.
 
-    Inverse dynamics knows no external force, so the agent estimates one (a disturbance
-    observer): the hand acceleration observed minus the one its command was to give is the
-    external force's share, and the next command subtracts what that share will be at the
-    next step (the same, for ``feedback``). So the hand follows the plan, and a push acts on it
-    as on the point mass (through its change over each step). Without the observer the plan,
-    which starts from the observed acceleration, had the push's share added again at every
-    step (median 41.9 J* on ``ArmReach-Perturbed-v0``, against 10.1 with it; 100 held-out
-    episodes). The observer runs on tasks with pushes (``perturbation``) only: elsewhere no
-    external force acts, and the commands stay those of the plain law.
+    Inverse dynamics knows no external force, so on tasks with pushes (``perturbation``) the
+    agent estimates one (a disturbance observer): the observed hand acceleration minus the one
+    the arm model gives for the observed posture, speeds and activations is the external
+    force's share (exact to 1e-5 m/s^2 here, whatever command was applied), and the next
+    command subtracts what that share will be at the next step (the same, for ``feedback``).
+    So the hand follows the plan, and a push acts on it as on the point mass (through its
+    change over each step). Without the observer the plan, which starts from the observed
+    acceleration, had the push's share added again at every step (median 41.9 J* on
+    ``ArmReach-Perturbed-v0``, against 10.1 with it; 100 held-out episodes). Elsewhere no
+    external force acts, and the commands are those of the plain law.
     """
 
     name = "feedback"
@@ -206,8 +207,15 @@ class FeedbackAgent(ArmAgent):
     def __init__(self, config: ArmReachConfig):
         super().__init__(config)
         self.phi, self.gamma = chain_integrator(3, self.step)
-        self._expected: dict[int, np.ndarray] = {}  # row -> hand acceleration commanded
         self._external: dict[int, dict[str, Any]] = {}  # row -> what the row has seen
+
+    def external_share(self, obs: ArmObservation) -> np.ndarray:
+        """Observed hand acceleration minus the arm model's for the observed state (B, 2)."""
+        q, qd = obs.joint_angle, obs.joint_velocity
+        bias = am.inverse_dynamics(q, qd, np.zeros_like(q), damping=self.damping)
+        torque = obs.activation * self.max_torque
+        qdd = np.linalg.solve(am.mass_matrix(q), (torque - bias)[..., None])[..., 0]
+        return obs.hand_acceleration - am.hand_acceleration(q, qd, qdd)
 
     def external_next(self, i: int, external: np.ndarray, first: bool) -> np.ndarray:
         """The external force's share of the hand acceleration (m/s^2) at the next step."""
@@ -226,17 +234,13 @@ class FeedbackAgent(ArmAgent):
         following = np.einsum("ij,jbd->ibd", self.phi, state) + self.gamma[:, None, None] * jerk
         following[:, ~moving] = 0.0  # in the hold: at rest on the target
         commanded = following[2].copy()
-        for i in range(rows if self.config.perturbation else 0):
-            first = obs.steps_left[i] == obs.steps[i]
-            if episode_start is not None and episode_start[i % len(episode_start)]:
-                first = True
-            expected = self._expected.get(i)
-            if first or expected is None:
-                external = np.zeros(2)
-            else:
-                external = obs.hand_acceleration[i] - expected
-            commanded[i] -= self.external_next(i, external, bool(first))
-            self._expected[i] = commanded[i].copy()
+        if self.config.perturbation:
+            external = self.external_share(obs)
+            for i in range(rows):
+                first = obs.steps_left[i] == obs.steps[i]
+                if episode_start is not None and episode_start[i % len(episode_start)]:
+                    first = True
+                commanded[i] -= self.external_next(i, external[i], bool(first))
         q, qd, qdd = self.joint_targets(
             obs.joint_angle, target + following[0], following[1], commanded
         )
@@ -254,19 +258,19 @@ class InformedAgent(FeedbackAgent):
     """``feedback`` that also knows the push's published shape, and cancels the rest of it.
 
     On ``ArmReach-Perturbed-v0`` the push is a trapezoid of fixed size and timing that starts
-    at a control step. Its first step moves the hand acceleration off the commanded one (by
-    more than ``DETECTION`` m/s^2); from then on the agent knows where in the pulse it is and
-    predicts the force's share at each coming step from the share it saw, scaled by the
-    pulse's shape, so the hand keeps to the re-planned law and only the unforeseeable first
-    step of the push costs jerk (the floor of ``agents.floors.push_onset_floor``). This is the
-    arm's counterpart of the point-mass ``optimal``'s cancellation. On other tasks it is
+    at a control step. Its first step shows in the external share of the hand acceleration
+    (above ``DETECTION`` m/s^2); from then on the agent knows where in the pulse it is and
+    predicts the share at each coming step from the latest one, scaled by the pulse's shape,
+    so the hand keeps to the re-planned law and only the unforeseeable first step of the push
+    costs jerk (the floor of ``agents.floors.push_onset_floor``). This is the arm's
+    counterpart of the point-mass ``optimal``'s cancellation. On other tasks it is
     ``feedback``.
     """
 
     name = "informed"
 
-    #: External acceleration (m/s^2) that marks a push's start (the model's own mismatch is
-    #: about 1e-4 m/s^2; the push's first step gives about 1 m/s^2).
+    #: External share (m/s^2) of the hand acceleration that marks a push's start (the arm
+    #: model's own mismatch is about 1e-5 m/s^2; the push's first step gives about 1 m/s^2).
     DETECTION = 0.05
 
     def __init__(self, config: ArmReachConfig):
@@ -277,20 +281,20 @@ class InformedAgent(FeedbackAgent):
             self._shape = np.array([config.pulse_force(j * h) for j in range(count)])
 
     def external_next(self, i, external, first):
-        if not self.config.perturbation:
-            return external
         seen = self._external.get(i)
         if first or seen is None:
-            seen = {"phase": None, "unit": None}
+            seen = {"phase": None}
             self._external[i] = seen
         if seen["phase"] is None:
             if first or np.linalg.norm(external) <= self.DETECTION:
                 return external
-            seen["phase"], seen["unit"] = 1, external / self._shape[1]
+            seen["phase"] = 1
         else:
             seen["phase"] += 1
-        j = seen["phase"] + 1
-        return seen["unit"] * (self._shape[j] if j < len(self._shape) else 0.0)
+        j = seen["phase"]
+        if j + 1 >= len(self._shape) or self._shape[j] <= 0.0:
+            return np.zeros(2)
+        return external * (self._shape[j + 1] / self._shape[j])
 
 
 ARM_AGENTS = {cls.name: cls for cls in (MinJerkAgent, FeedbackAgent, InformedAgent, ZeroAgent)}
