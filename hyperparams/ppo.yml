@@ -355,15 +355,20 @@ MinJerk/ArmReach-TargetJump-v0:
   n_timesteps: !!float 1e6
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0)"
 
-# The perturbed arm as the target-jump one, cloned from the `min_jerk` agent (its plan-tracking
-# commands recover from the pushes at less jerk than the feedback agent's re-planning: clones
-# of each alone, 100 held-out episodes: jerk_ratio 11.5 and 41.9, both 100% success). Seed 0:
-# jerk_ratio 11.0, 0.23 mm, success 100%, return -9.27 (the clone: -9.99). The PPO recipe before
-# it (from the target-jump stage 1, 5M + 2M steps at weight 3000, 3086 s): 14.3, 1.7 mm, 98%.
+# The perturbed arm as the target-jump one, cloned from the `informed` agent (since the sixth
+# session of 2026-12-17: feedback with a disturbance observer that also cancels the rest of a
+# push once it has seen its start; median jerk_ratio 3.26). The gain actor cannot hold the
+# push's phase, so the clone fits 78% of the command variance (min_jerk's: 97.5%), and PPO
+# keeps part of the cancellation. Seed 0 (100 held-out episodes): jerk_ratio 7.82, 0.11 mm,
+# success 100%, median return -7.45, 423 s. Cloned from `min_jerk` (shipped until then; its
+# plan-tracking commands recovered from the pushes at less jerk than the feedback agent's
+# re-planning had before the observer): 11.0, 0.23 mm, 100%, return -9.27, 520 s. The PPO recipe
+# before that (from the target-jump stage 1, 5M + 2M steps at weight 3000, 3086 s): 14.3,
+# 1.7 mm, 98%.
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm_gain
   env_id: MinJerk/ArmReach-Perturbed-v0
-  imitate: min_jerk
+  imitate: informed
   imitate_episodes: 200
   critic_warmup: !!float 2e5
   lr_warmup: !!float 2e5
