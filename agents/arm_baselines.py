@@ -35,6 +35,7 @@ from agents.controllers import replanning_control
 from envs import arm_model as am
 from envs.analytic import chain_integrator, min_jerk
 from envs.arm_reach import ArmObservation, ArmReachConfig, decode_observation
+from envs.reaching import jump_shift_moments, jump_step_probabilities
 
 #: Bandwidth (rad/s) of the joint-space tracking feedback of ``min_jerk``.
 TRACKING_BANDWIDTH = 20.0
@@ -209,6 +210,14 @@ class FeedbackAgent(ArmAgent):
         self.phi, self.gamma = chain_integrator(3, self.step)
         self._external: dict[int, dict[str, Any]] = {}  # row -> what the row has seen
 
+    def hand_jerk(self, obs: ArmObservation, state, moving, episode_start) -> np.ndarray:
+        """The hand jerk (B, 2) of the coming step: the re-planned law's first move."""
+        jerk = np.zeros((len(obs.steps), 2))
+        for left in np.unique(obs.steps_left[moving]):
+            chosen = obs.steps_left == left
+            jerk[chosen] = replanning_control(3, state[:, chosen], 0.0, self.step, int(left))
+        return jerk
+
     def external_share(self, obs: ArmObservation) -> np.ndarray:
         """Observed hand acceleration minus the arm model's for the observed state (B, 2)."""
         q, qd = obs.joint_angle, obs.joint_velocity
@@ -226,10 +235,7 @@ class FeedbackAgent(ArmAgent):
         target = am.forward_kinematics(obs.joint_angle) - obs.hand_error
         state = np.stack([obs.hand_error, obs.hand_velocity, obs.hand_acceleration])  # (3, B, 2)
         moving = obs.steps_left >= 1
-        jerk = np.zeros((rows, 2))
-        for left in np.unique(obs.steps_left[moving]):
-            chosen = obs.steps_left == left
-            jerk[chosen] = replanning_control(3, state[:, chosen], 0.0, self.step, int(left))
+        jerk = self.hand_jerk(obs, state, moving, episode_start)
         # The hand state the jerk gives after one step (exact for the chain of integrators).
         following = np.einsum("ij,jbd->ibd", self.phi, state) + self.gamma[:, None, None] * jerk
         following[:, ~moving] = 0.0  # in the hold: at rest on the target
@@ -255,16 +261,23 @@ class FeedbackAgent(ArmAgent):
 
 
 class InformedAgent(FeedbackAgent):
-    """``feedback`` that also knows the push's published shape, and cancels the rest of it.
+    """``feedback`` that also knows the task's published statistics: it hedges before a target
+    jump and cancels the rest of a push.
 
-    On ``ArmReach-Perturbed-v0`` the push is a trapezoid of fixed size and timing that starts
-    at a control step. Its first step shows in the external share of the hand acceleration
-    (above ``DETECTION`` m/s^2); from then on the agent knows where in the pulse it is and
-    predicts the share at each coming step from the latest one, scaled by the pulse's shape,
-    so the hand keeps to the re-planned law and only the unforeseeable first step of the push
-    costs jerk (the floor of ``agents.floors.push_onset_floor``). This is the arm's
-    counterpart of the point-mass ``optimal``'s cancellation. On other tasks it is
-    ``feedback``.
+    - ``ArmReach-TargetJump-v0``: until it sees the jump (the target it observes moves), the
+      hand's jerk is the point-mass optimum under the task's jump statistics
+      (:func:`agents.point_baselines.jump_lq_solution`, in units of the reach, with the
+      terminal weight ``HARD_TERMINAL_WEIGHT`` that makes landing at rest a constraint): it
+      heads for where the target is expected to be. From the jump on, ``feedback``'s law.
+    - ``ArmReach-Perturbed-v0``: the push is a trapezoid of fixed size and timing that starts
+      at a control step. Its first step shows in the external share of the hand acceleration
+      (above ``DETECTION`` m/s^2); from then on the agent knows where in the pulse it is and
+      predicts the share at each coming step from the latest one, scaled by the pulse's shape,
+      so the hand keeps to the re-planned law and only the unforeseeable first step of the push
+      costs jerk (the floor of ``agents.floors.push_onset_floor``).
+
+    The arm's counterpart of the point-mass ``optimal`` (which does both exactly); on the plain
+    task it is ``feedback``.
     """
 
     name = "informed"
@@ -272,13 +285,58 @@ class InformedAgent(FeedbackAgent):
     #: External share (m/s^2) of the hand acceleration that marks a push's start (the arm
     #: model's own mismatch is about 1e-5 m/s^2; the push's first step gives about 1 m/s^2).
     DETECTION = 0.05
+    #: Terminal weight of the hedged pre-jump law (landing at rest, as ``feedback`` does).
+    HARD_TERMINAL_WEIGHT = 1e6
+    #: Move (m) of the observed target that marks the jump.
+    JUMP_DETECTION = 1e-6
 
     def __init__(self, config: ArmReachConfig):
         super().__init__(config)
+        self._jumps: dict[int, dict[str, Any]] = {}
         if config.perturbation:
             h = config.control_step
             count = int(np.ceil(config.pulse_duration / h - 1e-9)) + 2
             self._shape = np.array([config.pulse_force(j * h) for j in range(count)])
+
+    def _hedge(self, steps: int):
+        from agents.point_baselines import jump_lq_solution
+
+        cfg = self.config
+        probabilities = jump_step_probabilities(cfg.jump_window, steps)
+        return jump_lq_solution(
+            3,
+            steps,
+            1.0,
+            self.HARD_TERMINAL_WEIGHT,
+            tuple(float(p) for p in probabilities),
+            *jump_shift_moments(cfg.jump_angle_range_deg),
+        )
+
+    def hand_jerk(self, obs, state, moving, episode_start):
+        jerk = super().hand_jerk(obs, state, moving, episode_start)
+        if not self.config.target_jump:
+            return jerk
+        target = am.forward_kinematics(obs.joint_angle) - obs.hand_error
+        for i in np.flatnonzero(moving):
+            steps, k = int(obs.steps[i]), int(obs.steps[i] - obs.steps_left[i])
+            first = k == 0 or (episode_start is not None and episode_start[i % len(episode_start)])
+            seen = self._jumps.get(i)
+            if first or seen is None:
+                distance = np.linalg.norm(obs.hand_error[i])
+                reach = -obs.hand_error[i] / distance if distance > 0 else np.zeros(2)
+                seen = {"target": target[i].copy(), "reach": reach, "jumped": False}
+                self._jumps[i] = seen
+            elif np.abs(target[i] - seen["target"]).max() > self.JUMP_DETECTION:
+                seen["jumped"] = True
+            if seen["jumped"]:
+                continue
+            amplitude, duration = obs.amplitude[i], obs.duration[i]
+            scale = np.array([1.0, duration, duration**2])[:, None] / amplitude
+            error = state[:, i] * scale  # units of A and D
+            gains, offsets, *_ = self._hedge(steps)
+            normalised = -gains[k] @ error - offsets[k] * seen["reach"]
+            jerk[i] = normalised * amplitude / duration**3
+        return jerk
 
     def external_next(self, i, external, first):
         seen = self._external.get(i)

@@ -26,6 +26,8 @@ from envs.reaching import (
     RewardWeights,
     cost_normaliser,
     draw_uniforms,
+    jump_shift_moments,
+    jump_step_probabilities,
     perpendicular_directions,
     reward_term_names,
     terminal_scale,
@@ -140,41 +142,15 @@ class PointReachConfig:
         return steps
 
     def jump_step_probabilities(self, steps: int) -> np.ndarray:
-        """P(the target jumps at step j), j = 0..steps, of an episode of ``steps`` steps.
-
-        The law of ``reset``'s draw: j = max(1, round((lo + (hi - lo) u) N)) with u uniform,
-        taken with probability ``jump_probability``; the rest (1 - sum) is "no jump". A jump at
-        step j moves the target when the step index becomes j (after j transitions).
-        """
+        """P(jump at step j), j = 0..steps: :func:`envs.reaching.jump_step_probabilities`."""
         steps = _checks.integer("steps", steps, 1, MAX_STEPS)
-        p = np.zeros(steps + 1)
         if not self.target_jump:
-            return p
-        lo, hi = (f * steps for f in self.jump_window)
-        if hi - lo <= 1e-12 * steps:
-            p[max(1, round(lo))] = 1.0
-        else:
-            j = np.arange(steps + 1)
-            overlap = np.minimum(j + 0.5, hi) - np.maximum(j - 0.5, lo)
-            p = np.maximum(overlap, 0.0) / (hi - lo)
-            p[1] += p[0]
-            p[0] = 0.0
-        return p * self.jump_probability
+            return np.zeros(steps + 1)
+        return jump_step_probabilities(self.jump_window, steps, self.jump_probability)
 
     def jump_shift_moments(self) -> tuple[float, float, float]:
-        """Moments of a jump's move of the target, in units of A: (E[c - 1], E[(c - 1)^2], E[s^2]).
-
-        The jump rotates the start-target vector by an angle a drawn uniformly from
-        ``jump_angle_range_deg`` (either sign): the target moves by (c - 1) A along the reach
-        and s A sideways, with c = cos a and s = +-sin a (mean 0 sideways).
-        """
-        lo, hi = np.deg2rad(self.jump_angle_range_deg)
-        if hi - lo < 1e-9:
-            mean_cos, mean_cos2 = np.cos(lo), np.cos(lo) ** 2
-        else:
-            mean_cos = (np.sin(hi) - np.sin(lo)) / (hi - lo)
-            mean_cos2 = 0.5 + (np.sin(2 * hi) - np.sin(2 * lo)) / (4 * (hi - lo))
-        return float(mean_cos - 1.0), float(mean_cos2 - 2 * mean_cos + 1.0), float(1.0 - mean_cos2)
+        """(E[c - 1], E[(c - 1)^2], E[s^2]) of a jump (:func:`envs.reaching.jump_shift_moments`)."""
+        return jump_shift_moments(self.jump_angle_range_deg)
 
     @property
     def pulse_profile(self) -> np.ndarray:

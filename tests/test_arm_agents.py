@@ -135,8 +135,23 @@ def test_under_pushes_the_observer_and_the_pulse_shape_cut_the_jerk():
     assert floor < ratios["informed"] < floor + 1.0 < ratios["feedback"] < ratios["min_jerk"]
 
 
-def test_informed_is_feedback_where_nothing_pushes():
-    env = gym.make("MinJerk/ArmReach-TargetJump-v0")
+def test_informed_hedges_before_a_jump_and_attains_the_causal_optimum():
+    # Before the jump it plays the point-mass optimum under the jump statistics in hand
+    # space; the arm's hand follows it so closely that its jerk is the point-mass floor's.
+    from agents.floors import jump_floor
+    from agents.training import run_episodes
+
+    env_id = "MinJerk/ArmReach-TargetJump-v0"
+    records = run_episodes(agents.make("informed", env_id), env_id, 20, 0)
+    assert all(r["success"] == 1.0 for r in records)
+    ratios = np.array([r["jerk_ratio"] for r in records])
+    np.testing.assert_allclose(ratios, jump_floor(env_id, 20, 0), rtol=0.01)
+    plain = run_episodes(agents.make("feedback", env_id), env_id, 20, 0)
+    assert ratios.mean() < 0.9 * np.mean([r["jerk_ratio"] for r in plain])
+
+
+def test_informed_is_feedback_where_nothing_jumps_or_pushes():
+    env = gym.make("MinJerk/ArmReach-v0")
     plain, informed = agents.make("feedback", env), agents.make("informed", env)
     obs, _ = env.reset(seed=4)
     start = True
