@@ -333,8 +333,12 @@ ArmReach-TargetJump-v0-stage1: &arm_gain
     terminal_weight: 1000.0
 
 # The target-jump arm since the third session of 2026-12-17: the gain actor is first cloned
-# from the `feedback` agent (imitate: 200 episodes of its commands with noise 0.05, about 10k
-# samples; about a minute), then PPO: 200k steps of critic warm-up (the actor frozen), a 200k-
+# from a baseline agent (imitate: 200 episodes of its commands with noise 0.05, about 10k
+# samples; about a minute): since the sixth session of 2026-12-17 `informed`, which hedges
+# towards where the target is expected to jump (median jerk_ratio 3.46, the causal optimum),
+# before that `feedback`. Seed 0 (100 held-out episodes) with the `informed` clone: jerk_ratio
+# 5.29, 0.54 mm, success 100%, median return -6.49, 1.23x feedback, 400 s (the clone fits 94%
+# of the command variance). The rest of this paragraph is the `feedback` clone's. Then PPO: 200k steps of critic warm-up (the actor frozen), a 200k-
 # step ramp of the learning rate to lin_5e-5, 1M steps in all, training-only weight 1000 (the
 # stage-1 block's), and a 7.4x smaller exploration noise (log_std_init -5: std 0.0067 of the
 # action unit). Seed 0 (100 held-out episodes): jerk_ratio 5.75, 0.44 mm, success 100% (the
@@ -347,7 +351,7 @@ ArmReach-TargetJump-v0-stage1: &arm_gain
 # 5M + 3M steps, 3540 s): 19.1, 1.2 mm, 95%.
 MinJerk/ArmReach-TargetJump-v0:
   <<: *arm_gain
-  imitate: feedback
+  imitate: informed
   imitate_episodes: 200
   critic_warmup: !!float 2e5
   lr_warmup: !!float 2e5
