@@ -23,7 +23,7 @@ hyperparams:
   env_id: MinJerk/ArmReach-TargetJump-v0
   train_env_kwargs:
     terminal_weight: 1000.0
-  imitate: feedback
+  imitate: informed
   imitate_episodes: 200
   critic_warmup: 200000.0
   lr_warmup: 200000.0
