@@ -194,7 +194,8 @@ class FeedbackAgent(ArmAgent):
     Inverse dynamics knows no external force, so on tasks with pushes (``perturbation``) the
     agent estimates one (a disturbance observer): the observed hand acceleration minus the one
     the arm model gives for the observed posture, speeds and activations is the external
-    force's share (exact to 1e-5 m/s^2 here, whatever command was applied), and the next
+    force's share (to 1e-5 m/s^2 here, whatever command was applied, while the joints stay
+    off their limits, whose forces it would count too), and the next
     command subtracts what that share will be at the next step (the same, for ``feedback``).
     So the hand follows the plan, and a push acts on it as on the point mass (through its
     change over each step). Without the observer the plan, which starts from the observed
@@ -226,8 +227,8 @@ class FeedbackAgent(ArmAgent):
         qdd = np.linalg.solve(am.mass_matrix(q), (torque - bias)[..., None])[..., 0]
         return obs.hand_acceleration - am.hand_acceleration(q, qd, qdd)
 
-    def external_next(self, i: int, external: np.ndarray, first: bool) -> np.ndarray:
-        """The external force's share of the hand acceleration (m/s^2) at the next step."""
+    def external_next(self, i: int, external: np.ndarray, first: bool, k: int) -> np.ndarray:
+        """The external force's share of the hand acceleration (m/s^2) at step ``k + 1``."""
         return external
 
     def activation_targets(self, obs, episode_start):
@@ -246,7 +247,8 @@ class FeedbackAgent(ArmAgent):
                 first = obs.steps_left[i] == obs.steps[i]
                 if episode_start is not None and episode_start[i % len(episode_start)]:
                     first = True
-                commanded[i] -= self.external_next(i, external[i], bool(first))
+                k = int(obs.steps[i] - obs.steps_left[i])
+                commanded[i] -= self.external_next(i, external[i], bool(first), k)
         q, qd, qdd = self.joint_targets(
             obs.joint_angle, target + following[0], following[1], commanded
         )
@@ -271,10 +273,11 @@ class InformedAgent(FeedbackAgent):
       heads for where the target is expected to be. From the jump on, ``feedback``'s law.
     - ``ArmReach-Perturbed-v0``: the push is a trapezoid of fixed size and timing that starts
       at a control step. Its first step shows in the external share of the hand acceleration
-      (above ``DETECTION`` m/s^2); from then on the agent knows where in the pulse it is and
-      predicts the share at each coming step from the latest one, scaled by the pulse's shape,
-      so the hand keeps to the re-planned law and only the unforeseeable first step of the push
-      costs jerk (the floor of ``agents.floors.push_onset_floor``).
+      (above ``DETECTION`` m/s^2 per newton of the pulse); from then on the agent knows where
+      in the pulse it is and predicts the share at each coming step from the latest one,
+      scaled by the pulse's shape, so the hand keeps to the re-planned law and only the
+      unforeseeable first step of the push costs jerk (the floor of
+      ``agents.floors.push_onset_floor``).
 
     The arm's counterpart of the point-mass ``optimal`` (which does both exactly); on the plain
     task it is ``feedback``.
@@ -282,9 +285,10 @@ class InformedAgent(FeedbackAgent):
 
     name = "informed"
 
-    #: External share (m/s^2) of the hand acceleration that marks a push's start (the arm
-    #: model's own mismatch is about 1e-5 m/s^2; the push's first step gives about 1 m/s^2).
-    DETECTION = 0.05
+    #: External share of the hand acceleration that marks a push's start, per newton of the
+    #: pulse's peak force (m/s^2/N): the first step of the 4 N push gives about 1 m/s^2, the
+    #: arm model's own mismatch under smooth commands is below 1e-6 m/s^2.
+    DETECTION = 0.0125
     #: Terminal weight of the hedged pre-jump law (landing at rest, as ``feedback`` does).
     HARD_TERMINAL_WEIGHT = 1e6
     #: Move (m) of the observed target that marks the jump.
@@ -293,6 +297,7 @@ class InformedAgent(FeedbackAgent):
     def __init__(self, config: ArmReachConfig):
         super().__init__(config)
         self._jumps: dict[int, dict[str, Any]] = {}
+        self.detection = self.DETECTION * config.perturbation_force
         if config.perturbation:
             h = config.control_step
             count = int(np.ceil(config.pulse_duration / h - 1e-9)) + 2
@@ -338,18 +343,18 @@ class InformedAgent(FeedbackAgent):
             jerk[i] = normalised * amplitude / duration**3
         return jerk
 
-    def external_next(self, i, external, first):
+    def external_next(self, i, external, first, k):
+        # The pulse's phase follows the step index (a second call for the same step answers
+        # the same): the push showed first at step ``start``, one step after it began.
         seen = self._external.get(i)
         if first or seen is None:
-            seen = {"phase": None}
+            seen = {"start": None}
             self._external[i] = seen
-        if seen["phase"] is None:
-            if first or np.linalg.norm(external) <= self.DETECTION:
+        if seen["start"] is None or k < seen["start"]:
+            if first or np.linalg.norm(external) <= self.detection:
                 return external
-            seen["phase"] = 1
-        else:
-            seen["phase"] += 1
-        j = seen["phase"]
+            seen["start"] = k
+        j = k - seen["start"] + 1
         if j + 1 >= len(self._shape) or self._shape[j] <= 0.0:
             return np.zeros(2)
         return external * (self._shape[j + 1] / self._shape[j])

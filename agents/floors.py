@@ -33,6 +33,11 @@ from envs.point_reach import PointReachConfig
 
 #: Terminal weight that makes the point-mass optimum land at rest (error about 1e-6 of A).
 HARD_TERMINAL_WEIGHT = 1e6
+#: Action scale of the point mass of :func:`jump_floor`: large enough that the optimum's
+#: input is never clipped (``jerk_ratio`` does not depend on it).
+UNBOUNDED_ACTION_SCALE = 1e4
+#: Length (m) of the probe reach of :func:`push_onset_floor` at the postures along the path.
+PROBE_REACH = 0.02
 
 
 def _still_episode(env, seed: int, options: dict | None = None):
@@ -76,12 +81,16 @@ def push_onset_floor(
             start, target = trajectory["pos"][0], trajectory["target"][0]
             onset = round(metrics["perturbation_time"] / step)
             least = costs[onset]
+            unit = (target - start) / np.linalg.norm(target - start)
             for fraction in np.linspace(0.0, 1.0, points)[1:]:
-                # At rest part of the way along: the same push line (the push is
-                # perpendicular to the start-target line), a reach that stays well inside.
+                # At rest part of the way along, with a short probe reach on the same line (the
+                # push is perpendicular to it); a posture the arm cannot take is skipped.
                 here = start + fraction * (target - start)
-                options = {"start": here, "target": here + 0.5 * (target - start)}
-                moved, moved_info = _still_episode(env, seed + j, options)
+                options = {"start": here, "target": here + PROBE_REACH * unit}
+                try:
+                    moved, moved_info = _still_episode(env, seed + j, options)
+                except ValueError:
+                    continue
                 at = round(moved_info["metrics"]["perturbation_time"] / step)
                 least = min(least, moved[at])
             floors[j] = 1.0 + least / (720.0 * amplitude**2 / duration**5)
@@ -96,10 +105,12 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
     The point-mass task ``MinJerk/PointReach2D-TargetJump-v0`` with ``env_id``'s duration,
     control step, jump window, angles and probability (``env_kwargs`` go to ``env_id``),
     driven by ``optimal`` at terminal weight ``HARD_TERMINAL_WEIGHT``; episode j uses seed
-    ``seed + j``. ``jerk_ratio`` does not depend on the amplitude, so the point mass's own
-    amplitudes do not matter. Its mean over episodes estimates the least expected
-    ``jerk_ratio`` of any agent that does not foresee the jump (exact in the limit of many
-    episodes); its median is that optimum's median, not a bound on every agent's median.
+    ``seed + j``, with an action scale that never clips. ``jerk_ratio`` does not depend on
+    the amplitude, so the point mass's own amplitudes do not matter; the floor is of jerk
+    (cost order 3, two dimensions) whatever else ``env_id`` sets. Its mean over episodes
+    estimates the least expected ``jerk_ratio`` of any agent that does not foresee the jump
+    (exact in the limit of many episodes); its median is that optimum's median, not a bound
+    on every agent's median.
     """
     import agents
     from agents.training import run_episodes
@@ -118,6 +129,7 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
         "jump_angle_range_deg": tuple(config.jump_angle_range_deg),
         "jump_probability": getattr(config, "jump_probability", 1.0),
         "terminal_weight": HARD_TERMINAL_WEIGHT,
+        "action_scale": UNBOUNDED_ACTION_SCALE,
     }
     point_id = "MinJerk/PointReach2D-TargetJump-v0"
     env = gym.make(point_id, **kwargs)

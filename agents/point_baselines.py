@@ -190,12 +190,20 @@ def jump_lq_solution(
     target) and -gains[k] e_k sideways; the least expected cost from an error e_0 along the
     reach is e_0^T S_0 e_0 + 2 s_0^T e_0 + c_0 + c_side_0.
     """
+    steps = _checks.integer("steps", steps, 1)
     phi, gamma = chain_integrator(order, 1.0 / steps)
     r = cost_weight / (steps * cost_constant(order))
     _, post = _riccati(order, steps, cost_weight, terminal_weight)
     p = np.asarray(probabilities, dtype=np.float64)
     if p.shape != (steps + 1,):
         raise ValueError(f"probabilities must have {steps + 1} entries, got {p.shape}")
+    if not (np.all(np.isfinite(p)) and np.all(p >= 0) and p.sum() <= 1 + 1e-9):
+        raise ValueError(f"probabilities must be finite, >= 0 and sum to <= 1, got {p!r}")
+    for name, value in (("shift_square", shift_square), ("side_square", side_square)):
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    if not np.isfinite(shift_mean):
+        raise ValueError(f"shift_mean must be finite, got {shift_mean!r}")
     survival = 1.0 - np.concatenate([[0.0], np.cumsum(p[1:])])  # P(no jump by step k)
     s_mat = terminal_weight * np.eye(order)
     s_vec = np.zeros(order)
@@ -228,7 +236,10 @@ def jump_lq_solution(
 
 
 def optimal_action_gains(config: PointReachConfig, steps: int) -> np.ndarray:
-    """The LQ optimum of ``config``'s reward as gains on the observation, in action units.
+    """The LQ optimum of ``config``'s plain reward as gains on the observation, in action units.
+
+    The ``optimal`` agent's law on tasks without jumps (under jumps it hedges first, see
+    :func:`jump_lq_solution`; under pushes it adds the cancellation of a seen pulse).
 
     (steps, order): the ``optimal`` agent's action on each axis at step k is
     ``sum_j gains[k, j] e^(j)`` (before clipping), with e^(j) the observation's error blocks;
@@ -248,8 +259,9 @@ class OptimalAgent(PointAgent):
     """The exact optimum of the environment's own reward (finite-horizon LQ, Riccati).
 
     The point mass is linear and the reward quadratic up to the potential-based progress term,
-    which adds a constant to every return; so the LQ feedback u_k = -K_k e_k maximises the
-    expected return, and :meth:`predicted_return` gives its value before the episode is run.
+    which adds a constant to every return; so on the plain task the LQ feedback u_k = -K_k e_k
+    maximises the return, and :meth:`predicted_return` gives its value before the episode is
+    run.
 
     It knows the task's published statistics and remembers what it saw in the episode:
 
@@ -263,7 +275,11 @@ class OptimalAgent(PointAgent):
       law is the optimum (certainty equivalence); no agent can cancel the first step.
 
     That is the optimum of the expected return over every agent without foresight of the jump
-    or push (up to the action's bound, which the LQ law ignores; it is not reached here).
+    or push, up to the action's bound, which the LQ law ignores: its input is clipped there
+    (the registered tasks stay below it, peak |action| 0.5-0.6 on the variants; a variant
+    with a late jump window or a small action scale may not, and then it is not optimal).
+    It assumes its inputs are applied as it computes them: noise added to its actions (as
+    ``imitate_noise`` does) reads as a push within the pulse window.
     """
 
     name = "optimal"
@@ -309,27 +325,53 @@ class OptimalAgent(PointAgent):
                 out[i] = -gains[k] @ error[i]
         return out
 
+    @staticmethod
+    def _window(window, steps: int, earliest: int, delay: int) -> tuple[int, int]:
+        """Steps at which an event drawn in ``window`` (fractions of D) can first be seen.
+
+        ``reset`` draws the event's step as max(earliest, round(f N)), f in the window; it
+        shows ``delay`` steps later (a jump at once, a push after its first step).
+        """
+        return max(earliest, round(window[0] * steps)) + delay, round(window[1] * steps) + delay
+
     def _tracked_input(self, i: int, error: np.ndarray, k: int, steps: int, episode_start):
-        """Input of row ``i`` at step ``k``, from what the row has seen since its episode began."""
-        first = k == 0 or (episode_start is not None and episode_start[i % len(episode_start)])
+        """Input of row ``i`` at step ``k``, from what the row has seen since its episode began.
+
+        The agent assumes its inputs are applied as it computed them (clipped to the action
+        bound): a departure of the observed error from the prediction at a step where a jump
+        or a push can first show is taken for one. Asked again for the same step and
+        observation, it answers the same; met mid-episode without its memory (a gap), it
+        plays the nominal law from there.
+        """
+        started = episode_start is not None and episode_start[i % len(episode_start)]
         memory = self._memory.get(i)
-        if first or memory is None or memory["steps"] != steps or memory["step"] != k - 1:
+        known = memory is not None and memory["steps"] == steps and not started and k > 0
+        if known and memory["step"] == k and np.array_equal(memory["error"], error):
+            return memory["value"]
+        if k == 0 or started:
             distance = np.linalg.norm(error[0])
             reach = -error[0] / distance if distance > 0 else np.zeros(self.dim)
             memory = {"steps": steps, "reach": reach, "jumped": False, "pushes": [], "seen": False}
+        elif not known or memory["step"] != k - 1:
+            memory = {"steps": steps, "reach": None, "jumped": True, "pushes": [], "seen": True}
         else:
             phi, gamma = chain_integrator(self.order, 1.0 / steps)
             total = memory["input"] + memory["push"]
             departure = error - (phi @ memory["error"] + np.outer(gamma, total))
             tolerance = self.DEPARTURE_TOLERANCE
-            if self.config.perturbation and np.abs(departure[-1]).max() > tolerance:
+            cfg = self.config
+            if cfg.perturbation and not memory["seen"]:
+                lo, hi = self._window(cfg.perturbation_window, steps, 0, 1)
                 # A jump moves only the position error; a push's first step moves them all.
-                if not memory["seen"]:
+                if lo <= k <= hi and np.abs(departure[-1]).max() > tolerance:
                     first_step = gamma @ departure / (gamma @ gamma)
                     memory["pushes"] = [first_step * c for c in self._pulse_shape[1:]]
                     memory["seen"] = True
-            elif self.config.target_jump and np.abs(departure[0]).max() > tolerance:
-                memory["jumped"] = True
+                    departure = departure - np.outer(gamma, first_step)
+            if cfg.target_jump and not memory["jumped"]:
+                lo, hi = self._window(cfg.jump_window, steps, 1, 0)
+                if lo <= k <= hi and np.abs(departure[0]).max() > tolerance:
+                    memory["jumped"] = True
         push = memory["pushes"].pop(0) if memory["pushes"] else np.zeros(self.dim)
         if self.config.target_jump and not memory["jumped"]:
             gains, offsets, *_ = self._jump_solution(steps)
@@ -340,7 +382,7 @@ class OptimalAgent(PointAgent):
         value = value - push
         # What the environment applies (the action is clipped to [-1, 1]).
         applied = np.clip(value / self.input_per_action, -1.0, 1.0) * self.input_per_action
-        memory.update(step=k, error=error.copy(), input=applied, push=push)
+        memory.update(step=k, error=error.copy(), input=applied, push=push, value=value)
         self._memory[i] = memory
         return value
 

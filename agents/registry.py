@@ -80,9 +80,9 @@ def _family(config: Any) -> str:
 def agents_for(env: Any) -> tuple[str, ...]:
     """The agent names that apply to a task.
 
-    ``optimal`` is defined for the point mass only, ``informed`` (its counterpart under
-    pushes) for the arm only; tasks of other families (a user's new environment) get
-    ``zero`` and ``ppo``.
+    ``optimal`` is defined for the point mass only, ``informed`` (its counterpart on the
+    variants, ``feedback`` on the plain task) for the arm only; tasks of other families (a
+    user's new environment) get ``zero`` and ``ppo``.
     """
     family = _family(_task_config(env))
     if family == "point":

@@ -153,6 +153,9 @@ def jump_step_probabilities(
     uniform, taken with probability ``jump_probability``; the rest (1 - sum) is "no jump". A
     jump at step j moves the target when the step index becomes j (after j transitions).
     """
+    steps = _checks.integer("steps", steps, 1)
+    _checks.interval("jump_window", jump_window, 0.0, 1.0)
+    _checks.probability("jump_probability", jump_probability)
     p = np.zeros(steps + 1)
     lo, hi = (f * steps for f in jump_window)
     if hi - lo <= 1e-12 * steps:

@@ -150,6 +150,27 @@ def test_informed_hedges_before_a_jump_and_attains_the_causal_optimum():
     assert ratios.mean() < 0.9 * np.mean([r["jerk_ratio"] for r in plain])
 
 
+@pytest.mark.parametrize(
+    "env_id", ["MinJerk/ArmReach-TargetJump-v0", "MinJerk/ArmReach-Perturbed-v0"]
+)
+def test_informed_answers_the_same_when_asked_twice(env_id):
+    env = gym.make(env_id)
+    for seed in range(3):
+        once, _ = _run(env, agents.make("informed", env), seed=seed)
+        agent = agents.make("informed", env)
+        obs, _ = env.reset(seed=seed)
+        start = True
+        while True:
+            first, _ = agent.predict(obs, episode_start=np.array([start]))
+            again, _ = agent.predict(obs, episode_start=np.array([False]))
+            np.testing.assert_array_equal(first, again)
+            start = False
+            obs, _, terminated, truncated, info = env.step(first)
+            if terminated or truncated:
+                break
+        assert info["metrics"]["jerk_ratio"] == once["metrics"]["jerk_ratio"]
+
+
 def test_informed_is_feedback_where_nothing_jumps_or_pushes():
     env = gym.make("MinJerk/ArmReach-v0")
     plain, informed = agents.make("feedback", env), agents.make("informed", env)

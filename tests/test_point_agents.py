@@ -169,6 +169,29 @@ def test_optimal_cancels_a_push_once_it_has_seen_it():
         assert value > run_episode(env, feedback, seed)[0]
 
 
+@pytest.mark.parametrize(
+    "env_id", ["MinJerk/PointReach2D-TargetJump-v0", "MinJerk/PointReach2D-Perturbed-v0"]
+)
+def test_optimal_answers_the_same_when_asked_twice(env_id):
+    # Its memory follows steps, not calls: a second predict for the same observation (to log
+    # it, say) changes nothing.
+    env = gym.make(env_id)
+    for seed in range(5):
+        once, _, _ = run_episode(env, agents.make("optimal", env), seed)
+        agent = agents.make("optimal", env)
+        obs, _ = env.reset(seed=seed)
+        total, done, start = 0.0, False, True
+        while not done:
+            first, _ = agent.predict(obs, episode_start=np.array([start]))
+            again, _ = agent.predict(obs, episode_start=np.array([False]))
+            np.testing.assert_array_equal(first, again)
+            start = False
+            obs, reward, terminated, truncated, _ = env.step(first)
+            total += reward
+            done = terminated or truncated
+        assert total == pytest.approx(once, abs=1e-12)
+
+
 def _scenario_optimum(order, steps, r, w, e0, probabilities, shifts):
     """Brute force: the least expected cost over a shared pre-jump input sequence and one
     continuation per (jump step j, shift delta) scenario, as one least-squares problem."""
@@ -319,3 +342,43 @@ def test_tasks_outside_the_suite_get_a_generic_zero_agent():
     assert action.shape == (1,) and not action.any()
     with pytest.raises(ValueError, match="agent must be one of"):
         agents.make("feedback", env)
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ({"probabilities": (0.5, 0.7, 0.0, 0.0)}, "probabilities must be finite"),
+        ({"probabilities": (float("nan"), 0.0, 0.0, 0.0)}, "probabilities must be finite"),
+        ({"probabilities": (0.0, -0.1, 0.0, 0.0)}, "probabilities must be finite"),
+        ({"probabilities": (0.0, 0.1)}, "probabilities must have 4 entries"),
+        ({"shift_square": -1.0}, "shift_square must be"),
+        ({"side_square": float("inf")}, "side_square must be"),
+        ({"shift_mean": float("nan")}, "shift_mean must be finite"),
+        ({"steps": 0, "probabilities": (0.0,)}, "steps must be an integer >= 1"),
+    ],
+)
+def test_jump_lq_solution_refuses_bad_statistics(bad, match):
+    options = dict(
+        order=3,
+        steps=3,
+        cost_weight=1.0,
+        terminal_weight=10.0,
+        probabilities=(0.0, 0.2, 0.0, 0.0),
+        shift_mean=-0.1,
+        shift_square=0.1,
+        side_square=0.1,
+    )
+    options.update(bad)
+    with pytest.raises(ValueError, match=match):
+        jump_lq_solution(**options)
+
+
+@pytest.mark.parametrize(
+    "window, steps, match",
+    [((0.5, 0.2), 10, "jump_window"), ((0.1, 1.5), 10, "jump_window"), ((0.1, 0.4), 0, "steps")],
+)
+def test_jump_step_probabilities_refuse_bad_arguments(window, steps, match):
+    from envs.reaching import jump_step_probabilities
+
+    with pytest.raises(ValueError, match=match):
+        jump_step_probabilities(window, steps)
