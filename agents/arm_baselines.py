@@ -32,10 +32,10 @@ from typing import Any
 import numpy as np
 
 from agents.controllers import replanning_control
+from agents.point_baselines import episode_starts, jump_solution, reach_direction
 from envs import arm_model as am
 from envs.analytic import chain_integrator, min_jerk
 from envs.arm_reach import ArmObservation, ArmReachConfig, decode_observation
-from envs.reaching import jump_shift_moments, jump_step_probabilities
 
 #: Bandwidth (rad/s) of the joint-space tracking feedback of ``min_jerk``.
 TRACKING_BANDWIDTH = 20.0
@@ -162,11 +162,9 @@ class MinJerkAgent(ArmAgent):
     def activation_targets(self, obs, episode_start):
         rows = len(obs.steps)
         out = np.zeros((rows, 2))
+        first = episode_starts(obs.steps_left, obs.steps, episode_start)
         for i in range(rows):
-            first = obs.steps_left[i] == obs.steps[i]
-            if episode_start is not None and episode_start[i % len(episode_start)]:
-                first = True
-            if first or i not in self._plans:
+            if first[i] or i not in self._plans:
                 self._plans[i] = self.plan(obs.joint_angle[i], obs.hand_error[i], int(obs.steps[i]))
             plan = self._plans[i]
             last = len(plan["q"]) - 1
@@ -211,8 +209,13 @@ class FeedbackAgent(ArmAgent):
         self.phi, self.gamma = chain_integrator(3, self.step)
         self._external: dict[int, dict[str, Any]] = {}  # row -> what the row has seen
 
-    def hand_jerk(self, obs: ArmObservation, state, moving, episode_start) -> np.ndarray:
-        """The hand jerk (B, 2) of the coming step: the re-planned law's first move."""
+    def hand_jerk(self, obs: ArmObservation, state, target, moving, first) -> np.ndarray:
+        """The hand jerk (B, 2) of the coming step: the re-planned law's first move.
+
+        ``state`` is the hand's (error, velocity, acceleration) (3, B, 2), ``target`` the
+        observed target (B, 2), ``moving`` and ``first`` (B,) the rows in the movement and at
+        an episode's first step.
+        """
         jerk = np.zeros((len(obs.steps), 2))
         for left in np.unique(obs.steps_left[moving]):
             chosen = obs.steps_left == left
@@ -236,7 +239,8 @@ class FeedbackAgent(ArmAgent):
         target = am.forward_kinematics(obs.joint_angle) - obs.hand_error
         state = np.stack([obs.hand_error, obs.hand_velocity, obs.hand_acceleration])  # (3, B, 2)
         moving = obs.steps_left >= 1
-        jerk = self.hand_jerk(obs, state, moving, episode_start)
+        first = episode_starts(obs.steps_left, obs.steps, episode_start)
+        jerk = self.hand_jerk(obs, state, target, moving, first)
         # The hand state the jerk gives after one step (exact for the chain of integrators).
         following = np.einsum("ij,jbd->ibd", self.phi, state) + self.gamma[:, None, None] * jerk
         following[:, ~moving] = 0.0  # in the hold: at rest on the target
@@ -244,11 +248,8 @@ class FeedbackAgent(ArmAgent):
         if self.config.perturbation:
             external = self.external_share(obs)
             for i in range(rows):
-                first = obs.steps_left[i] == obs.steps[i]
-                if episode_start is not None and episode_start[i % len(episode_start)]:
-                    first = True
                 k = int(obs.steps[i] - obs.steps_left[i])
-                commanded[i] -= self.external_next(i, external[i], bool(first), k)
+                commanded[i] -= self.external_next(i, external[i], bool(first[i]), k)
         q, qd, qdd = self.joint_targets(
             obs.joint_angle, target + following[0], following[1], commanded
         )
@@ -304,31 +305,20 @@ class InformedAgent(FeedbackAgent):
             self._shape = np.array([config.pulse_force(j * h) for j in range(count)])
 
     def _hedge(self, steps: int):
-        from agents.point_baselines import jump_lq_solution
-
         cfg = self.config
-        probabilities = jump_step_probabilities(cfg.jump_window, steps)
-        return jump_lq_solution(
-            3,
-            steps,
-            1.0,
-            self.HARD_TERMINAL_WEIGHT,
-            tuple(float(p) for p in probabilities),
-            *jump_shift_moments(cfg.jump_angle_range_deg),
+        return jump_solution(
+            3, steps, 1.0, self.HARD_TERMINAL_WEIGHT, cfg.jump_window, cfg.jump_angle_range_deg
         )
 
-    def hand_jerk(self, obs, state, moving, episode_start):
-        jerk = super().hand_jerk(obs, state, moving, episode_start)
+    def hand_jerk(self, obs, state, target, moving, first):
+        jerk = super().hand_jerk(obs, state, target, moving, first)
         if not self.config.target_jump:
             return jerk
-        target = am.forward_kinematics(obs.joint_angle) - obs.hand_error
         for i in np.flatnonzero(moving):
             steps, k = int(obs.steps[i]), int(obs.steps[i] - obs.steps_left[i])
-            first = k == 0 or (episode_start is not None and episode_start[i % len(episode_start)])
             seen = self._jumps.get(i)
-            if first or seen is None:
-                distance = np.linalg.norm(obs.hand_error[i])
-                reach = -obs.hand_error[i] / distance if distance > 0 else np.zeros(2)
+            if first[i] or seen is None:
+                reach = reach_direction(obs.hand_error[i])
                 seen = {"target": target[i].copy(), "reach": reach, "jumped": False}
                 self._jumps[i] = seen
             elif np.abs(target[i] - seen["target"]).max() > self.JUMP_DETECTION:

@@ -112,8 +112,7 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
     (exact in the limit of many episodes); its median is that optimum's median, not a bound
     on every agent's median.
     """
-    import agents
-    from agents.training import run_episodes
+    from agents.training import baseline_records
 
     count = _checks.integer("episodes", episodes, 1)
     seed = _checks.integer("seed", seed, 0)
@@ -131,11 +130,5 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
         "terminal_weight": HARD_TERMINAL_WEIGHT,
         "action_scale": UNBOUNDED_ACTION_SCALE,
     }
-    point_id = "MinJerk/PointReach2D-TargetJump-v0"
-    env = gym.make(point_id, **kwargs)
-    try:
-        optimal = agents.make("optimal", env)
-    finally:
-        env.close()
-    records = run_episodes(optimal, point_id, count, seed, kwargs)
+    records = baseline_records("optimal", "MinJerk/PointReach2D-TargetJump-v0", count, seed, kwargs)
     return np.array([r["jerk_ratio"] for r in records])

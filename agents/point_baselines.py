@@ -18,6 +18,22 @@ from agents.controllers import discrete_min_derivative_plan, replanning_control
 from envs import _checks
 from envs.analytic import chain_integrator, cost_constant
 from envs.point_reach import PointReachConfig, peak_normalised_input
+from envs.reaching import jump_shift_moments, jump_step_probabilities
+
+
+def episode_starts(steps_left: np.ndarray, steps: np.ndarray, episode_start) -> np.ndarray:
+    """Rows (B,) at an episode's first step: time to go 1, or SB3's ``episode_start`` flag."""
+    first = np.asarray(steps_left) == np.asarray(steps)
+    if episode_start is not None:
+        flags = np.asarray(episode_start, dtype=bool)
+        first = first | flags[np.arange(len(first)) % len(flags)]
+    return first
+
+
+def reach_direction(position_error: np.ndarray) -> np.ndarray:
+    """Unit vector from the start to the target, from the first position error (start - target)."""
+    distance = np.linalg.norm(position_error)
+    return -position_error / distance if distance > 0 else np.zeros_like(position_error)
 
 
 class PointAgent:
@@ -110,11 +126,9 @@ class MinJerkAgent(PointAgent):
     def normalised_input(self, observation, episode_start):
         error, steps_left, steps = self.decode(observation)
         out = np.zeros((observation.shape[0], self.dim))
+        first = episode_starts(steps_left, steps, episode_start)
         for i in range(observation.shape[0]):
-            first = steps_left[i] == steps[i]
-            if episode_start is not None and episode_start[i % len(episode_start)]:
-                first = True
-            if first or i not in self._plans or len(self._plans[i]) != steps[i]:
+            if first[i] or i not in self._plans or len(self._plans[i]) != steps[i]:
                 self._plans[i] = discrete_min_derivative_plan(
                     self.order, error[i], 0.0, 1.0 / steps[i], int(steps[i])
                 )
@@ -235,6 +249,27 @@ def jump_lq_solution(
     return gains, offsets, s_mat, s_vec, float(const), float(const_side)
 
 
+def jump_solution(
+    order: int,
+    steps: int,
+    cost_weight: float,
+    terminal_weight: float,
+    jump_window: tuple[float, float],
+    jump_angle_range_deg: tuple[float, float],
+    jump_probability: float = 1.0,
+):
+    """:func:`jump_lq_solution` for a task's published jump settings (both families' draw)."""
+    probabilities = jump_step_probabilities(jump_window, steps, jump_probability)
+    return jump_lq_solution(
+        order,
+        steps,
+        cost_weight,
+        terminal_weight,
+        tuple(float(p) for p in probabilities),
+        *jump_shift_moments(jump_angle_range_deg),
+    )
+
+
 def optimal_action_gains(config: PointReachConfig, steps: int) -> np.ndarray:
     """The LQ optimum of ``config``'s plain reward as gains on the observation, in action units.
 
@@ -292,6 +327,8 @@ class OptimalAgent(PointAgent):
     def __init__(self, config: PointReachConfig):
         super().__init__(config)
         self._memory: dict[int, dict[str, Any]] = {}
+        self._jump_solutions: dict[int, tuple] = {}
+        self._chains: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._tracks = config.target_jump or config.perturbation
         if config.perturbation:
             profile = np.asarray(config.pulse_profile, dtype=np.float64)
@@ -302,24 +339,34 @@ class OptimalAgent(PointAgent):
         return lq_solution(self.order, int(steps), weights.cost_weight, weights.terminal_weight)
 
     def _jump_solution(self, steps: int):
-        cfg, weights = self.config, self.config.weights
-        probabilities = tuple(float(x) for x in cfg.jump_step_probabilities(int(steps)))
-        return jump_lq_solution(
-            self.order,
-            int(steps),
-            weights.cost_weight,
-            weights.terminal_weight,
-            probabilities,
-            *cfg.jump_shift_moments(),
-        )
+        """:func:`jump_solution` of this task, kept per episode length (it runs every step)."""
+        if steps not in self._jump_solutions:
+            cfg, weights = self.config, self.config.weights
+            self._jump_solutions[steps] = jump_solution(
+                self.order,
+                int(steps),
+                weights.cost_weight,
+                weights.terminal_weight,
+                cfg.jump_window,
+                cfg.jump_angle_range_deg,
+                cfg.jump_probability,
+            )
+        return self._jump_solutions[steps]
+
+    def _chain(self, steps: int):
+        """(Phi, Gamma) of one step in units of D, kept per episode length."""
+        if steps not in self._chains:
+            self._chains[steps] = chain_integrator(self.order, 1.0 / steps)
+        return self._chains[steps]
 
     def normalised_input(self, observation, episode_start):
         error, steps_left, steps = self.decode(observation)
         out = np.zeros((observation.shape[0], self.dim))
+        first = episode_starts(steps_left, steps, episode_start)
         for i in range(observation.shape[0]):
             k = min(int(steps[i] - steps_left[i]), steps[i] - 1)
             if self._tracks:
-                out[i] = self._tracked_input(i, error[i], k, int(steps[i]), episode_start)
+                out[i] = self._tracked_input(i, error[i], k, int(steps[i]), bool(first[i]))
             else:
                 gains, _ = self._solution(steps[i])
                 out[i] = -gains[k] @ error[i]
@@ -334,7 +381,7 @@ class OptimalAgent(PointAgent):
         """
         return max(earliest, round(window[0] * steps)) + delay, round(window[1] * steps) + delay
 
-    def _tracked_input(self, i: int, error: np.ndarray, k: int, steps: int, episode_start):
+    def _tracked_input(self, i: int, error: np.ndarray, k: int, steps: int, first: bool):
         """Input of row ``i`` at step ``k``, from what the row has seen since its episode began.
 
         The agent assumes its inputs are applied as it computed them (clipped to the action
@@ -343,19 +390,17 @@ class OptimalAgent(PointAgent):
         observation, it answers the same; met mid-episode without its memory (a gap), it
         plays the nominal law from there.
         """
-        started = episode_start is not None and episode_start[i % len(episode_start)]
         memory = self._memory.get(i)
-        known = memory is not None and memory["steps"] == steps and not started and k > 0
+        known = memory is not None and memory["steps"] == steps and not first
         if known and memory["step"] == k and np.array_equal(memory["error"], error):
             return memory["value"]
-        if k == 0 or started:
-            distance = np.linalg.norm(error[0])
-            reach = -error[0] / distance if distance > 0 else np.zeros(self.dim)
+        if first:
+            reach = reach_direction(error[0])
             memory = {"steps": steps, "reach": reach, "jumped": False, "pushes": [], "seen": False}
         elif not known or memory["step"] != k - 1:
             memory = {"steps": steps, "reach": None, "jumped": True, "pushes": [], "seen": True}
         else:
-            phi, gamma = chain_integrator(self.order, 1.0 / steps)
+            phi, gamma = self._chain(steps)
             total = memory["input"] + memory["push"]
             departure = error - (phi @ memory["error"] + np.outer(gamma, total))
             tolerance = self.DEPARTURE_TOLERANCE
@@ -397,10 +442,8 @@ class OptimalAgent(PointAgent):
         e = error[0]
         shaping = self.config.weights.progress_weight * float(np.linalg.norm(e[0]))
         if self.config.target_jump:
-            _, _, s_mat, s_vec, const, const_side = self._jump_solution(steps[0])
-            distance = np.linalg.norm(e[0])
-            reach = -e[0] / distance if distance > 0 else np.zeros(self.dim)
-            along = e @ reach
+            _, _, s_mat, s_vec, const, const_side = self._jump_solution(int(steps[0]))
+            along = e @ reach_direction(e[0])
             lq_cost = float(np.einsum("id,ij,jd->", e, s_mat, e)) + 2.0 * float(s_vec @ along)
             return shaping - lq_cost - const - const_side
         _, p = self._solution(steps[0])

@@ -434,6 +434,22 @@ def run_episodes(
     return records
 
 
+def baseline_records(
+    name: str, env_id: str, episodes: int, seed: int, env_kwargs: Mapping | None = None
+) -> list[dict[str, float]]:
+    """:func:`run_episodes` of baseline agent ``name`` on ``env_id`` made with ``env_kwargs``."""
+    import gymnasium as gym
+
+    import agents
+
+    probe = gym.make(env_id, **(env_kwargs or {}))
+    try:
+        agent = agents.make(name, probe)
+    finally:
+        probe.close()
+    return run_episodes(agent, env_id, episodes, seed, env_kwargs)
+
+
 def cost_ratio_name(records: Sequence[Mapping[str, float]]) -> str:
     """The episode's cost ratio metric: ``jerk_ratio`` (order 3), ``snap_ratio``, ..."""
     for name in ("jerk_ratio", "acceleration_ratio", "snap_ratio", "crackle_ratio", "pop_ratio"):
@@ -523,7 +539,6 @@ def evaluate_bars(
     cost is reported as the median per-episode ratio PPO / feedback. Writes
     ``evaluation.json`` in ``model_dir`` when ``write``.
     """
-    import agents
     from agents.ppo import PPOAgent
 
     model_dir = Path(model_dir)
@@ -546,14 +561,7 @@ def evaluate_bars(
     if compare_feedback is None:
         compare_feedback = "TargetJump" in env_id or "Perturbed" in env_id
     if compare_feedback:
-        import gymnasium as gym
-
-        probe = gym.make(env_id, **env_kwargs)
-        try:
-            feedback = agents.make("feedback", probe)
-        finally:
-            probe.close()
-        reference = run_episodes(feedback, env_id, episodes, seed, env_kwargs)
+        reference = baseline_records("feedback", env_id, episodes, seed, env_kwargs)
         ratio = cost_ratio_name(records)
         cost = ratio.replace("_ratio", "_cost")
         per_episode = np.array([r[cost] / f[cost] for r, f in zip(records, reference)])

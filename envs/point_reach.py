@@ -26,8 +26,6 @@ from envs.reaching import (
     RewardWeights,
     cost_normaliser,
     draw_uniforms,
-    jump_shift_moments,
-    jump_step_probabilities,
     perpendicular_directions,
     reward_term_names,
     terminal_scale,
@@ -140,17 +138,6 @@ class PointReachConfig:
                 f"{self.control_step} s, got {duration} s ({steps} steps)"
             )
         return steps
-
-    def jump_step_probabilities(self, steps: int) -> np.ndarray:
-        """P(jump at step j), j = 0..steps: :func:`envs.reaching.jump_step_probabilities`."""
-        steps = _checks.integer("steps", steps, 1, MAX_STEPS)
-        if not self.target_jump:
-            return np.zeros(steps + 1)
-        return jump_step_probabilities(self.jump_window, steps, self.jump_probability)
-
-    def jump_shift_moments(self) -> tuple[float, float, float]:
-        """(E[c - 1], E[(c - 1)^2], E[s^2]) of a jump (:func:`envs.reaching.jump_shift_moments`)."""
-        return jump_shift_moments(self.jump_angle_range_deg)
 
     @property
     def pulse_profile(self) -> np.ndarray:

@@ -265,7 +265,7 @@ def test_jump_lq_solution_is_the_scenario_optimum():
 
 def test_jump_statistics_match_the_environment_draws():
     from envs.point_reach import PointReachBatch, PointReachConfig
-    from envs.reaching import DRAWS_PER_EPISODE
+    from envs.reaching import DRAWS_PER_EPISODE, jump_shift_moments, jump_step_probabilities
 
     cfg = PointReachConfig(
         dim=3,
@@ -278,7 +278,7 @@ def test_jump_statistics_match_the_environment_draws():
     copies = 40000
     batch = PointReachBatch(cfg, copies, record=False)
     batch.reset(np.arange(copies), np.random.default_rng(0).random((copies, DRAWS_PER_EPISODE)))
-    probabilities = cfg.jump_step_probabilities(37)
+    probabilities = jump_step_probabilities(cfg.jump_window, 37, cfg.jump_probability)
     assert probabilities.sum() == pytest.approx(0.7, rel=1e-12)
     counts = np.bincount(batch.jump_step[batch.jump_step >= 0], minlength=38) / copies
     se = np.sqrt(probabilities * (1 - probabilities) / copies)
@@ -290,7 +290,7 @@ def test_jump_statistics_match_the_environment_draws():
     along = np.einsum("bd,bd->b", moved, unit)
     side = moved - along[:, None] * unit
     draws = (along, along**2, np.einsum("bd,bd->b", side, side))
-    for value, sample in zip(cfg.jump_shift_moments(), draws):
+    for value, sample in zip(jump_shift_moments(cfg.jump_angle_range_deg), draws):
         assert abs(sample.mean() - value) <= 4 * sample.std() / np.sqrt(len(sample))
     assert np.abs(side.mean(axis=0)).max() <= 4 * side.std() / np.sqrt(len(side))
 
