@@ -9,9 +9,14 @@ written for another job of the same name (a retrained policy) is redone, not reu
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import hashlib
 import importlib
 import json
+import os
+import signal
+import sys
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
@@ -62,7 +67,9 @@ def import_packages(packages: Iterable[str]) -> list[str]:
 
 def reference_model(env_id: str, root: Path | None = None) -> Path | None:
     """The shipped PPO policy folder of a task, if there is one (``models/<task>/``)."""
-    base = Path(root) if root is not None else Path(__file__).resolve().parents[1] / "models"
+    from agents.training import MODELS_DIR
+
+    base = Path(root) if root is not None else MODELS_DIR
     folder = base / env_id.split("/")[-1]
     return folder if (folder / "model.zip").exists() else None
 
@@ -172,15 +179,87 @@ def run_jobs(
                 run_job(job, out_dir)
                 bar.update(1)
         else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = [pool.submit(run_job, job, str(out_dir)) for job in todo]
-                for future in as_completed(futures):
-                    future.result()
-                    bar.update(1)
+            _run_pool(todo, out_dir, workers, bar)
     else:
         _run_submitit(todo, out_dir, submitit_options or {}, bar)
     bar.close()
     return todo, skipped
+
+
+def _worker_init(parent: int) -> None:
+    """Worker set-up: leave Ctrl-C to the parent, and die with it (SIGKILL included)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        pr_set_pdeathsig = 1
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(1)
+
+
+def _run_pool(jobs: Sequence[Job], out_dir: Path, workers: int, bar) -> None:
+    """Run jobs in worker processes; on any exit but success the workers are killed at once.
+
+    A worker left running would go on writing results after its parent stopped; killing it
+    loses nothing, since a result is written atomically or not at all.
+    """
+    pool = ProcessPoolExecutor(
+        max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),)
+    )
+    try:
+        futures = [pool.submit(run_job, job, str(out_dir)) for job in jobs]
+        for future in as_completed(futures):
+            future.result()
+            bar.update(1)
+    except BaseException:
+        # The executor keeps its processes in a private mapping: stop them without waiting
+        # for the jobs they are running (shutdown alone would wait for them).
+        for process in list(getattr(pool, "_processes", {}).values()):
+            process.kill()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+
+
+class OutputBusy(RuntimeError):
+    """Another benchmark holds the output folder's lock."""
+
+
+@contextlib.contextmanager
+def output_lock(out_dir: str | Path):
+    """Hold ``<out_dir>/.benchmark.lock`` for the duration of a run; refuse a second run.
+
+    The lock is an advisory ``flock`` released by the kernel when the process ends, so a
+    killed run leaves no stale lock. Raises :class:`OutputBusy` if another process holds it.
+    """
+    import fcntl
+
+    path = Path(out_dir) / ".benchmark.lock"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a+") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as error:
+            if error.errno not in (errno.EAGAIN, errno.EACCES):
+                raise
+            handle.seek(0)
+            holder = handle.read().strip() or "another process"
+            raise OutputBusy(
+                f"another benchmark ({holder}) is writing to {Path(out_dir).resolve()}; "
+                "wait for it to finish or pass another --out"
+            ) from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"pid {os.getpid()}")
+        handle.flush()
+        try:
+            yield path
+        finally:
+            handle.seek(0)
+            handle.truncate()
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def _run_submitit(jobs: Sequence[Job], out_dir: Path, options: dict[str, Any], bar) -> None:

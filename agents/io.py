@@ -60,3 +60,19 @@ def atomic_write_json(path: str | os.PathLike, data: Any) -> Path:
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write(path, lambda file: file.write(text))
+
+
+def check_writable(folder: str | os.PathLike) -> Path:
+    """Create ``folder`` if needed and prove a file can be written in it; return its path.
+
+    Raises ``OSError`` naming the folder, so a command can refuse before any work is done.
+    """
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        handle, probe = tempfile.mkstemp(dir=folder, prefix=".write-check.", suffix=".tmp")
+        os.close(handle)
+        os.unlink(probe)
+    except OSError as error:
+        raise OSError(f"cannot write to {folder.resolve()}: {error.strerror or error}") from error
+    return folder.resolve()
