@@ -1,9 +1,12 @@
 """minjerk-bench controllers: analytic baselines, PPO and the evaluation path.
 
 ``agents.make(name, env)`` builds any agent of the suite; every agent has stable-baselines3's
-``predict(observation, state=None, episode_start=None, deterministic=True)``.
+``predict(observation, state=None, episode_start=None, deterministic=True)``. Importing it
+imports ``envs``, whose install check refuses a copy that shares its folders with another
+distribution.
 """
 
+import envs  # noqa: F401  (registers the suite and checks the install)
 from agents.controllers import (
     discrete_min_derivative_plan,
     discrete_min_jerk_plan,

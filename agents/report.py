@@ -561,7 +561,9 @@ def build_report(results: Sequence[dict[str, Any]], jobs, out_dir: Path) -> list
     """Tables and figures (a)-(g) of the benchmark from its job results."""
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
-    model_root = Path(__file__).resolve().parents[1] / "models"
+    from agents.training import MODELS_DIR
+
+    model_root = MODELS_DIR
     paths = list(write_tables(results, out_dir).values())
     paths.append(figure_seed(figures / "seed_min_jerk.png"))
     try:

@@ -52,11 +52,18 @@ from typing import Any
 import numpy as np
 import yaml
 
-#: Repository root (``agents/..``): ``hyperparams/``, ``models/`` and ``runs/`` live there.
+#: Where the shipped files are read and outputs written. In a checkout (an editable install
+#: included), the repository root ``agents/..`` holds ``hyperparams/`` and ``models/``, and
+#: ``runs/`` (and the benchmark's ``results/``) go there. An installed wheel carries
+#: ``hyperparams/`` and ``models/`` as package data under ``agents/_data/`` and writes
+#: ``runs/`` and ``results/`` in the current folder.
 ROOT = Path(__file__).resolve().parent.parent
-HYPERPARAMS_PATH = ROOT / "hyperparams" / "ppo.yml"
-MODELS_DIR = ROOT / "models"
-RUNS_DIR = ROOT / "runs"
+INSTALLED = (Path(__file__).resolve().parent / "_data").is_dir()
+DATA_ROOT = Path(__file__).resolve().parent / "_data" if INSTALLED else ROOT
+OUTPUT_ROOT = Path() if INSTALLED else ROOT
+HYPERPARAMS_PATH = DATA_ROOT / "hyperparams" / "ppo.yml"
+MODELS_DIR = DATA_ROOT / "models"
+RUNS_DIR = OUTPUT_ROOT / "runs"
 
 #: Seed of the periodic evaluation during training (its episodes are fixed across evaluations).
 TRAINING_EVAL_SEED = 10_000
@@ -1179,8 +1186,13 @@ def imitate(policy, observations: np.ndarray, commands: np.ndarray, iterations: 
 
 
 def _source_folder(source: str | os.PathLike) -> Path:
+    """A run folder named by ``init_from``: absolute, or relative to ``DATA_ROOT`` (a shipped
+    policy such as ``models/PointReach1D-v0``); in an installed copy, a relative folder that
+    is not shipped is relative to the current folder."""
     folder = Path(source)
-    return folder if folder.is_absolute() else ROOT / folder
+    if folder.is_absolute() or (INSTALLED and not (DATA_ROOT / folder).exists()):
+        return folder
+    return DATA_ROOT / folder
 
 
 def warm_start_statistics(venv, source: str | os.PathLike) -> bool:

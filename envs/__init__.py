@@ -1,9 +1,12 @@
 """minjerk-bench tasks: reaching environments scored by jerk, and their mathematics.
 
 ``import envs`` registers the suite under the ``MinJerk`` namespace; nothing else happens at
-import (no torch, no MuJoCo until an arm environment is made).
+import (no torch, no MuJoCo until an arm environment is made) but a check of an installed
+copy: it raises ImportError when another distribution shares its ``envs/`` or ``agents/``
+folder (``envs._install``).
 """
 
+from envs._install import check_install as _check_install
 from envs.analytic import (
     QuinticPlan,
     cost_constant,
@@ -18,6 +21,7 @@ from envs.analytic import (
 )
 from envs.registration import ENV_IDS, POINT_ENV_IDS, register_suite
 
+_check_install()
 register_suite()
 
 __all__ = [

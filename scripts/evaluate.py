@@ -1,80 +1,10 @@
-"""Evaluate one agent on one task's seeded episodes and write the results JSON.
+"""The command line of agents.cli.evaluate (installed as ``minjerk-evaluate``)."""
 
-    python scripts/evaluate.py --env MinJerk/PointReach2D-v0 --agent feedback --episodes 100 \
-        --seed 0 --out results/feedback.json [--trajectories results/feedback.npz] [--model DIR]
-
-Episode i is reset with seed S + i, so every agent sees the same episodes. The JSON holds
-``env``, ``agent``, ``seed``, the per-episode metrics under ``episodes`` and their mean and 95%
-interval under ``summary``; ``--trajectories`` writes ``t`` (E, T) and ``pos``, ``vel``,
-``acc``, ``jerk``, ``target`` (E, T, dim), NaN padded. ``--gym-packages`` imports modules that
-register further tasks. Unknown ids or agents, a missing model or a non-positive episode
-count exit with status 2.
-"""
-
-from __future__ import annotations
-
-import argparse
 import sys
 from pathlib import Path
 
-import _cli  # noqa: F401  (sets up the import path and MUJOCO_GL)
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--env", required=True, help="task id, e.g. MinJerk/PointReach2D-v0")
-    parser.add_argument("--agent", required=True, help="min_jerk, feedback, optimal, ppo or zero")
-    parser.add_argument("--model", type=Path, help="ppo: run folder (default: the shipped policy)")
-    parser.add_argument("--episodes", type=_cli.positive_int, default=100, help="episodes (>= 1)")
-    parser.add_argument("--seed", type=_cli.nonnegative_int, default=0, help="evaluation seed")
-    parser.add_argument("--out", type=Path, required=True, help="results JSON to write")
-    parser.add_argument("--trajectories", type=Path, help="trajectories .npz to write")
-    parser.add_argument("--gym-packages", nargs="*", default=[], help="modules that register tasks")
-    args = parser.parse_args(argv)
-
-    import numpy as np
-
-    import agents
-    from agents.benchmark import import_packages
-    from agents.evaluation import evaluate
-    from agents.io import atomic_write, atomic_write_json
-
-    try:
-        added = import_packages(args.gym_packages)
-    except ImportError as error:
-        parser.error(f"cannot import a --gym-packages module: {error}")
-    import envs
-
-    valid_envs = sorted(set(envs.ENV_IDS) | set(added))
-    _cli.check_choice(parser, "env", args.env, valid_envs)
-    _cli.check_choice(parser, "agent", args.agent, agents.agents_for(args.env))
-    kwargs = {}
-    if args.model is not None:
-        if args.agent != "ppo":
-            parser.error("--model applies to --agent ppo only")
-        kwargs["model"] = args.model
-    try:
-        agent = agents.make(args.agent, args.env, **kwargs)
-    except (FileNotFoundError, ValueError) as error:
-        parser.error(str(error))
-    result = evaluate(agent, args.env, args.episodes, args.seed, agent_name=args.agent)
-    if args.trajectories is not None:
-        if not result.trajectories:
-            parser.error(f"{args.env} reports no trajectories")
-        atomic_write(
-            args.trajectories, lambda f: np.savez_compressed(f, **result.trajectories), mode="wb"
-        )
-    atomic_write_json(args.out, result.to_json())
-    summary = result.summary
-    keys = [k for k in ("jerk_ratio", "endpoint_error", "success", "return") if k in summary]
-    print(f"{args.agent} on {args.env}, {args.episodes} episodes (seed {args.seed}):")
-    for key in keys:
-        print(f"  {key:<16} {summary[key]['mean']:.6g} ± {summary[key]['ci95']:.2g}")
-    print(f"wrote {args.out}")
-    return 0
-
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from agents.cli.evaluate import main  # noqa: E402
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,71 +1,10 @@
-"""The jerk floors of the target-jump and push variants (``agents.floors``), as a table.
+"""The command line of agents.cli.floors (installed as ``minjerk-floors``)."""
 
-    python scripts/floors.py [--episodes N] [--seed S] [--json FILE]
-
-For each variant task, on episodes j = 0..N-1 seeded ``seed + j`` (by default the 100
-held-out episodes of the bars, seed 1000000): target jumps, the ``jerk_ratio`` of the exact
-causal optimum that lands at rest (the point-mass ``optimal`` under the task's jump
-statistics); pushes, 1 + the push's own jerk over its first control step / J*, a bound on
-every agent's expected ``jerk_ratio`` over the push's two signs. Median, mean and the share of
-episodes above 1.5 (the arm's jerk bar). ``--json`` writes ``{"rows": [...]}`` atomically.
-"""
-
-from __future__ import annotations
-
-import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import numpy as np  # noqa: E402
-from _cli import nonnegative_int, positive_int  # noqa: E402
-
-import envs  # noqa: E402, F401
-from agents.floors import jump_floor, push_onset_floor  # noqa: E402
-from agents.io import atomic_write_json  # noqa: E402
-from agents.training import BENCHMARK_SEED  # noqa: E402
-
-TASKS = (
-    ("MinJerk/PointReach2D-TargetJump-v0", "causal optimum, lands at rest", jump_floor),
-    ("MinJerk/ArmReach-TargetJump-v0", "causal optimum, lands at rest", jump_floor),
-    ("MinJerk/PointReach2D-Perturbed-v0", "push onset bound", push_onset_floor),
-    ("MinJerk/ArmReach-Perturbed-v0", "push onset bound", push_onset_floor),
-)
-BAR = 1.5
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--episodes", type=positive_int, default=100, help="episodes per task")
-    parser.add_argument("--seed", type=nonnegative_int, default=BENCHMARK_SEED, help="seed")
-    parser.add_argument("--json", type=Path, help="write the table as JSON to this file")
-    args = parser.parse_args(argv)
-    rows = []
-    print(f"{'task':38s} {'floor':31s} {'median':>7s} {'mean':>7s} {'> 1.5':>6s}")
-    for env_id, kind, floor in TASKS:
-        values = floor(env_id, args.episodes, args.seed)
-        row = {
-            "env": env_id,
-            "floor": kind,
-            "episodes": args.episodes,
-            "seed": args.seed,
-            "median": float(np.median(values)),
-            "mean": float(values.mean()),
-            "above_bar": float(np.mean(values > BAR)),
-        }
-        rows.append(row)
-        print(
-            f"{env_id:38s} {kind:31s} {row['median']:7.3f} {row['mean']:7.3f}"
-            f" {100 * row['above_bar']:5.0f}%"
-        )
-    if args.json:
-        atomic_write_json(args.json, {"rows": rows})
-        print(f"wrote {args.json}")
-    return 0
-
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from agents.cli.floors import main  # noqa: E402
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,34 +1,10 @@
-"""Print the seed text's example: the minimum-jerk reach of 10 cm in 0.5 s.
+"""The command line of agents.cli.seed_example (installed as ``minjerk-seed-example``)."""
 
-    python scripts/seed_example.py
+import sys
+from pathlib import Path
 
-Prints the quintic's coefficients (x in cm, t in s), the peak speed, the jerk cost J* and the
-smallest cost a controller that holds its jerk over 10 ms steps can reach.
-"""
-
-from __future__ import annotations
-
-import numpy as np
-
-from envs.analytic import discrete_min_jerk_cost, min_jerk, min_jerk_cost, quintic_to_rest
-
-
-def main() -> None:
-    amplitude_cm, duration, step = 10.0, 0.5, 0.01
-    plan = quintic_to_rest(0.0, 0.0, 0.0, amplitude_cm, duration)
-    per_second = plan.coefficients.ravel() / duration ** np.arange(6)
-    print("minimum-jerk reach of 10 cm in 0.5 s (the seed's example)")
-    print("x(t) = " + " + ".join(f"{c:g} t^{k}" for k, c in enumerate(per_second) if c) + "  (cm)")
-    _, vel, _, _ = min_jerk(0.0, amplitude_cm / 100, duration, np.array([duration / 2]))
-    print(f"peak speed      {vel[0]:.4f} m/s  (= 1.875 A/D)")
-    print(f"jerk cost J*    {float(min_jerk_cost(0.10, duration)):.4f} m^2/s^5  (= 720 A^2/D^5)")
-    steps = round(duration / step)
-    discrete = float(discrete_min_jerk_cost(0.10, duration, steps))
-    print(
-        f"discrete bound  {discrete:.4f} m^2/s^5  ({steps} steps of {step * 1000:g} ms, "
-        f"{discrete / float(min_jerk_cost(0.10, duration)):.6f} J*)"
-    )
-
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from agents.cli.seed_example import main  # noqa: E402
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

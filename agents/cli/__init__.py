@@ -1,16 +1,25 @@
-"""Shared command-line helpers of the scripts (argument checks that exit with status 2)."""
+"""The command lines: each module has ``main(argv=None) -> int``, installed as a console script.
+
+    minjerk-evaluate      agents.cli.evaluate       one agent on one task's seeded episodes
+    minjerk-benchmark     agents.cli.benchmark      every agent on every task, tables, figures
+    minjerk-train         agents.cli.train          PPO training from hyperparams/ppo.yml
+    minjerk-floors        agents.cli.floors         the variants' jerk floors
+    minjerk-bench-envs    agents.cli.bench_envs     steps per second beside Reacher-v5
+    minjerk-seed-example  agents.cli.seed_example   the seed text's minimum-jerk example
+
+In a checkout ``python scripts/<name>.py`` runs the same ``main``. Outputs with a default
+place (the benchmark's ``results/``, training's ``runs/``) go under
+``agents.training.OUTPUT_ROOT``: the repository root in a checkout, the current folder in an
+installed copy. Bad arguments exit with status 2. Importing this package sets ``MUJOCO_GL``
+to ``egl`` unless it is set.
+"""
 
 from __future__ import annotations
 
 import argparse
 import os
-import sys
-from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 
 def positive_int(text: str) -> int:
