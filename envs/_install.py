@@ -56,6 +56,7 @@ def install_clash(site: str) -> str | None:
     record = _record(site, ours) if ours else None
     if not record:
         return None
+    files = dict(line.partition(b",")[::2] for line in record.split(b"\n"))
     foreign = []
     for package in PACKAGES:
         try:
@@ -66,17 +67,15 @@ def install_clash(site: str) -> str | None:
             if entry.name == "__pycache__":
                 continue
             path = f"{package}/{entry.name}"
-            key = b"\n" + os.fsencode(path)
+            key = os.fsencode(path)
             if entry.is_dir():
-                if key + b"/" not in record:
+                if b"\n" + key + b"/" not in record:
                     foreign.append(path + "/")
-                continue
-            row = record.find(key + b",")
-            if row < 0:
+            elif key not in files:
                 foreign.append(path)
             elif entry.name == "__init__.py":
-                size = record[row + 1 : record.find(b"\n", row + 1)].rsplit(b",", 1)[-1]
-                if size.strip() != str(entry.stat().st_size).encode():
+                size = files[key].rpartition(b",")[2].strip()
+                if size != str(entry.stat().st_size).encode():
                     foreign.append(path + " (not the recorded file)")
     if not foreign:
         return None

@@ -146,9 +146,7 @@ def test_a_replaced_init_or_an_unlisted_file_is_a_clash(tmp_path):
 
     site = _fake_site(tmp_path / "second")
     (site / "envs" / "stray.py").write_text("")
-    assert "files that no installed distribution lists (envs/stray.py)" in install_clash(
-        str(site)
-    )
+    assert "files that no installed distribution lists (envs/stray.py)" in install_clash(str(site))
 
 
 # --- the wheel, installed -----------------------------------------------------------------
