@@ -65,7 +65,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
 
-    from agents.benchmark import LAUNCHERS, import_packages, load_results, plan_jobs, run_jobs
+    from agents.benchmark import (
+        LAUNCHERS,
+        OutputBusy,
+        import_packages,
+        load_results,
+        output_lock,
+        plan_jobs,
+        run_jobs,
+    )
+    from agents.io import check_writable
     from agents.registry import AGENT_NAMES
 
     _cli.check_choice(parser, "launcher", args.launcher, LAUNCHERS)
@@ -85,19 +94,40 @@ def main(argv: list[str] | None = None) -> int:
 
     started = time.perf_counter()
     jobs = plan_jobs(env_ids, episodes, args.seed, args.agents, args.gym_packages)
-    ran, skipped = run_jobs(
-        jobs,
-        args.out,
-        args.launcher,
-        args.force,
-        args.workers,
-        dict(args.slurm),
-        not args.no_progress,
-    )
-    results = load_results(jobs, args.out)
-    from agents.report import build_report
+    if not jobs:
+        parser.error(
+            f"no agent of --agents {' '.join(args.agents or ())} applies to the tasks "
+            f"{', '.join(env_ids)} (agents_for lists which agents apply to a task)"
+        )
+    try:
+        check_writable(args.out)
+    except OSError as error:
+        parser.error(f"--out: {error}")
+    try:
+        with output_lock(args.out):
+            ran, skipped = run_jobs(
+                jobs,
+                args.out,
+                args.launcher,
+                args.force,
+                args.workers,
+                dict(args.slurm),
+                not args.no_progress,
+            )
+            results = load_results(jobs, args.out)
+            from agents.report import build_report
 
-    paths = build_report(results, jobs, args.out)
+            paths = build_report(results, jobs, args.out)
+    except OutputBusy as error:
+        print(f"benchmark: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(
+            f"\nbenchmark: interrupted; the finished jobs' results are kept under "
+            f"{Path(args.out).resolve() / 'jobs'} and a rerun continues from them",
+            file=sys.stderr,
+        )
+        return 130
     elapsed = time.perf_counter() - started
     print(f"{len(ran)} jobs run, {len(skipped)} skipped (results exist), {elapsed:.1f} s")
     for path in paths:

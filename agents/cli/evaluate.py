@@ -26,7 +26,9 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--env", required=True, help="task id, e.g. MinJerk/PointReach2D-v0")
-    parser.add_argument("--agent", required=True, help="min_jerk, feedback, optimal, ppo or zero")
+    parser.add_argument(
+        "--agent", required=True, help="an agent that applies to --env (a wrong name lists them)"
+    )
     parser.add_argument("--model", type=Path, help="ppo: run folder (default: the shipped policy)")
     parser.add_argument("--episodes", type=_cli.positive_int, default=100, help="episodes (>= 1)")
     parser.add_argument("--seed", type=_cli.nonnegative_int, default=0, help="evaluation seed")
@@ -40,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     import agents
     from agents.benchmark import import_packages
     from agents.evaluation import evaluate
-    from agents.io import atomic_write, atomic_write_json
+    from agents.io import atomic_write, atomic_write_json, check_writable
 
     try:
         added = import_packages(args.gym_packages)
@@ -56,6 +58,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.agent != "ppo":
             parser.error("--model applies to --agent ppo only")
         kwargs["model"] = args.model
+    for option, path in (("--out", args.out), ("--trajectories", args.trajectories)):
+        if path is None:
+            continue
+        if path.is_dir():
+            parser.error(f"{option} {path} is a folder; give the file to write")
+        try:
+            check_writable(path.parent)
+        except OSError as error:
+            parser.error(f"{option}: {error}")
     try:
         agent = agents.make(args.agent, args.env, **kwargs)
     except (FileNotFoundError, ValueError) as error:
