@@ -19,10 +19,12 @@ A run folder (``scripts/train.py --out DIR``) holds::
 
 Every file is written atomically (temp file in the same folder + ``os.replace``), so a run
 stopped at any moment leaves only complete files. Hyperparameters come from
-``hyperparams/ppo.yml`` in the rl-baselines3-zoo format (a ``default`` block merged under each
-env id's block, YAML anchors, ``normalize``, ``policy_kwargs`` as a ``dict(...)`` string,
-schedules as ``lin_<value>``), plus ``env_kwargs`` (arguments that define the task: passed to
-the training env, the evaluations and recorded for the agent) and ``train_env_kwargs`` (reward
+``hyperparams/ppo.yml`` in the rl-baselines3-zoo format (one block per env id, zoo keys only: a
+``default`` block merged under each, YAML anchors, ``normalize``, ``policy_kwargs`` as a
+``dict(...)`` string, schedules as ``lin_<value>``, ``env_kwargs``: arguments that define the
+task, passed to the training env, the evaluations and recorded for the agent), with the
+project's options from ``hyperparams/recipes.yml`` merged over them (:func:`load_hyperparams`):
+warm starts, critic warm-up, behaviour cloning, presets, and ``train_env_kwargs`` (reward
 weights and the like, passed to the training env only: the task and its metrics stay the
 registered ones).
 """
@@ -201,26 +203,108 @@ def env_name(env_id: str) -> str:
     return env_id.split("/")[-1]
 
 
-def load_hyperparams(preset: str, path: str | os.PathLike = HYPERPARAMS_PATH) -> dict[str, Any]:
-    """The block ``preset`` of the YAML file merged over its ``default`` block (raw values).
+#: The project's own training options (warm starts, stages, training-only reward weights,
+#: behaviour cloning, presets), merged over the blocks of HYPERPARAMS_PATH by
+#: :func:`load_hyperparams`. rl-baselines3-zoo reads HYPERPARAMS_PATH alone.
+RECIPES_PATH = HYPERPARAMS_PATH.with_name("recipes.yml")
+#: Keys of a block that rl-baselines3-zoo does not accept (RECIPES_PATH holds them).
+PROJECT_KEYS = (
+    "env_id",
+    "train_env_kwargs",
+    "init_from",
+    "init_statistics",
+    "critic_warmup",
+    "lr_warmup",
+    "imitate",
+    "imitate_episodes",
+    "imitate_iterations",
+    "imitate_noise",
+)
 
-    A preset is an env id (``MinJerk/PointReach1D-v0``) or another key of the file (e.g.
-    ``PointReach1D-v0-order2``, whose block sets ``env_id`` and ``env_kwargs``).
-    """
-    path = Path(path)
+
+def _read_blocks(path: str | os.PathLike) -> dict[str, Any]:
     with open(path) as handle:
         table = yaml.safe_load(handle) or {}
-    if preset not in table:
-        valid = sorted(key for key in table if key != "default")
+    if not isinstance(table, Mapping):
+        raise ValueError(f"hyperparams file {path} must map names to blocks")
+    return dict(table)
+
+
+def _block(table: Mapping[str, Any], key: str, path: str | os.PathLike) -> dict[str, Any]:
+    block = table.get(key) or {}
+    if not isinstance(block, Mapping):
+        raise ValueError(f"block {key!r} of {path} must be a mapping, got {block!r}")
+    return dict(block)
+
+
+def _is_project_file(path: str | os.PathLike) -> bool:
+    return Path(path).resolve() == Path(HYPERPARAMS_PATH).resolve()
+
+
+def _recipes_of(path: str | os.PathLike, recipes_path: str | os.PathLike | None):
+    if recipes_path is None and _is_project_file(path):
+        recipes_path = RECIPES_PATH
+    return recipes_path, ({} if recipes_path is None else _read_blocks(recipes_path))
+
+
+def load_hyperparams(
+    preset: str,
+    path: str | os.PathLike = HYPERPARAMS_PATH,
+    recipes_path: str | os.PathLike | None = None,
+) -> dict[str, Any]:
+    """The training configuration of ``preset`` (raw YAML values, parsed later).
+
+    ``hyperparams/ppo.yml`` holds the rl-baselines3-zoo blocks, one per env id, zoo keys only;
+    ``hyperparams/recipes.yml`` (``recipes_path``, read with the project's file) holds the
+    project's options. Its block for an env id is merged over that id's block; its other keys
+    are presets (``PointReach1D-v0-stage1``): each names its ``env_id`` and is merged over
+    ``base``, a block of ``path`` (``default`` or an env id; default: the preset's
+    ``env_id``). Every block is merged over the file's ``default`` block.
+
+    Another file (``scripts/train.py --hyperparams my.yml``) is read alone unless
+    ``recipes_path`` is given, and may hold the project's keys too: its blocks inherit the
+    project's ``default`` block, then the file's own ``default``, so a block needs only the
+    keys it changes. KeyError for an unknown preset; ValueError for a malformed block.
+    """
+    path = Path(path)
+    table = _read_blocks(path)
+    recipes_path, recipes = _recipes_of(path, recipes_path)
+    if preset not in table and preset not in recipes:
+        valid = presets(path, recipes_path)
         raise KeyError(f"no hyperparameters for {preset!r} in {path}; presets: {valid}")
-    merged = dict(table.get("default") or {})
-    merged.update(table[preset] or {})
-    return merged
+    merged: dict[str, Any] = {}
+    if not _is_project_file(path):  # another file inherits the project's default block
+        merged = _block(_read_blocks(HYPERPARAMS_PATH), "default", HYPERPARAMS_PATH)
+    merged.update(_block(table, "default", path))
+    recipe = _block(recipes, preset, recipes_path)
+    if preset in table:
+        if "base" in recipe:
+            raise ValueError(
+                f"base of {preset!r} in {recipes_path}: only a preset that is not a block of "
+                f"{path} has a base"
+            )
+        merged.update(_block(table, preset, path))
+    else:
+        base = recipe.pop("base", recipe.get("env_id"))
+        if base is None:
+            raise ValueError(f"preset {preset!r} in {recipes_path} needs an env_id (or a base)")
+        if base not in table:
+            raise ValueError(
+                f"base {base!r} of preset {preset!r} in {recipes_path} is not a block of {path}"
+            )
+        merged.update(_block(table, base, path))
+    merged.update(recipe)
+    return copy.deepcopy(merged)
 
 
-def presets(path: str | os.PathLike = HYPERPARAMS_PATH) -> list[str]:
-    with open(path) as handle:
-        return [key for key in (yaml.safe_load(handle) or {}) if key != "default"]
+def presets(
+    path: str | os.PathLike = HYPERPARAMS_PATH, recipes_path: str | os.PathLike | None = None
+) -> list[str]:
+    """The names :func:`load_hyperparams` accepts: the blocks of ``path`` and of its recipes."""
+    table = _read_blocks(path)
+    _, recipes = _recipes_of(path, recipes_path)
+    names = [key for key in table if key != "default"]
+    return names + [key for key in recipes if key not in table and key != "default"]
 
 
 def parse_schedule(value: Any) -> float | Callable[[float], float]:

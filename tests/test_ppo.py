@@ -91,18 +91,67 @@ def test_zoo_syntax_schedule_policy_kwargs_normalize():
     assert training.parse_normalize(True) == {} and training.parse_normalize(False) is None
 
 
-def test_default_block_is_merged_and_presets_carry_env_kwargs(tmp_path):
+def test_a_users_file_inherits_the_project_default_block(tmp_path):
+    """A block of another file is merged over the project's ``default``, then the file's."""
+    project_default = yaml.safe_load(training.HYPERPARAMS_PATH.read_text())["default"]
     path = tmp_path / "hp.yml"
     path.write_text(
-        "default: &d\n  gamma: 1.0\n  n_envs: 8\nA-v0:\n  <<: *d\n  n_envs: 2\n"
-        "B:\n  env_id: A-v0\n  env_kwargs: {cost_order: 4}\n"
+        "default: &d\n  gamma: 0.99\n  n_envs: 8\nA-v0:\n  <<: *d\n  n_envs: 2\n"
+        "B:\n  env_id: A-v0\n  env_kwargs: {cost_order: 4}\nC: {n_steps: 64}\n"
     )
-    assert training.load_hyperparams("A-v0", path) == {"gamma": 1.0, "n_envs": 2}
+    assert training.load_hyperparams("A-v0", path) == {
+        **project_default,
+        "gamma": 0.99,
+        "n_envs": 2,
+    }
     assert training.load_hyperparams("B", path)["env_kwargs"] == {"cost_order": 4}
+    assert training.load_hyperparams("C", path) == {
+        **project_default,
+        "gamma": 0.99,
+        "n_envs": 8,
+        "n_steps": 64,
+    }
+    assert training.presets(path) == ["A-v0", "B", "C"]
     with pytest.raises(KeyError, match="presets"):
-        training.load_hyperparams("C", path)
+        training.load_hyperparams("D", path)
+
+
+def test_recipes_merge_over_the_zoo_blocks_and_presets_over_their_base(tmp_path):
+    project_default = yaml.safe_load(training.HYPERPARAMS_PATH.read_text())["default"]
+    zoo, recipes = tmp_path / "zoo.yml", tmp_path / "recipes.yml"
+    zoo.write_text("default: {gamma: 0.9}\nA-v0: {gamma: 0.9, n_steps: 32}\n")
+    recipes.write_text(
+        "A-v0: {init_from: models/x, critic_warmup: 100}\n"
+        "A-stage1: {env_id: A-v0, n_timesteps: 1000}\n"
+        "A-plain: {env_id: A-v0, base: default, env_kwargs: {cost_order: 2}}\n"
+    )
+
+    def load(preset):
+        return training.load_hyperparams(preset, zoo, recipes_path=recipes)
+
+    base = {**project_default, "gamma": 0.9}
+    assert load("A-v0") == {**base, "n_steps": 32, "init_from": "models/x", "critic_warmup": 100}
+    assert load("A-stage1") == {**base, "n_steps": 32, "env_id": "A-v0", "n_timesteps": 1000}
+    assert load("A-plain") == {**base, "env_id": "A-v0", "env_kwargs": {"cost_order": 2}}
+    assert training.presets(zoo, recipes) == ["A-v0", "A-stage1", "A-plain"]
+    for block, message in [
+        ("A-v0: {base: default}", "only a preset"),
+        ("P: {n_steps: 8}", "needs an env_id"),
+        ("P: {env_id: B-v0}", "base 'B-v0'"),
+        ("P: [1, 2]", "must be a mapping"),
+    ]:
+        recipes.write_text(block + "\n")
+        with pytest.raises(ValueError, match=message):
+            load(block.split(":")[0])
+
+
+def test_project_presets_live_in_the_recipes():
+    """ppo.yml holds the env ids; the stage-1 and cost-order presets come from recipes.yml."""
     order4 = training.load_hyperparams("PointReach1D-v0-order4")
     assert order4["env_id"] == "MinJerk/PointReach1D-v0" and order4["env_kwargs"]["cost_order"] == 4
+    zoo_keys = yaml.safe_load(training.HYPERPARAMS_PATH.read_text())
+    assert "PointReach1D-v0-order4" not in zoo_keys
+    assert set(training.presets()) >= {*envs.ENV_IDS, "PointReach1D-v0-order4"}
 
 
 # ---- command line -----------------------------------------------------------------------------
