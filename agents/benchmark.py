@@ -40,8 +40,15 @@ class Job:
     seed: int
     episodes: int
     model: str | None = None
-    gym_packages: tuple[str, ...] = ()
+    gym_packages: tuple[str, ...] = ()  # imported by the worker; not part of the identity
     model_digest: str | None = None  # of the policy files (``model_digest``), for ppo
+    code_digest: str | None = None  # of the source of the modules that define the task
+
+    def identity(self) -> dict[str, Any]:
+        """What decides the job's result: task, agent, seed, episodes, policy and code."""
+        fields = asdict(self)
+        del fields["gym_packages"]
+        return json.loads(json.dumps(fields))
 
     @property
     def stem(self) -> str:
@@ -98,7 +105,49 @@ def is_current(job: Job, out_dir: str | Path) -> bool:
         recorded = json.loads(path.read_text()).get("job")
     except (OSError, ValueError):
         return False
-    return recorded == json.loads(json.dumps(asdict(job)))
+    if not isinstance(recorded, dict):
+        return False
+    recorded = {key: value for key, value in recorded.items() if key != "gym_packages"}
+    return recorded == job.identity()
+
+
+def code_digest(modules: Iterable[str]) -> str:
+    """SHA-256 (first 16 hex digits) of the source files of the packages ``modules`` belong
+    to (``envs`` and ``agents`` for the suite; a user's module for their tasks)."""
+    digest = hashlib.sha256()
+    for name in sorted(set(modules)):
+        module = sys.modules.get(name) or importlib.import_module(name)
+        origin = getattr(module, "__file__", None)
+        if origin is None:
+            continue
+        origin = Path(origin)
+        files = sorted(origin.parent.rglob("*.py")) if origin.name == "__init__.py" else [origin]
+        for path in files:
+            digest.update(str(path.relative_to(origin.parent)).encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _spec_digest(env_id: str, source_digest: str) -> str:
+    """The code digest of a task: its modules' source and its registration (entry point,
+    kwargs, horizon), so a task re-registered with other settings is a new job."""
+    spec = gym.spec(env_id)
+    entry = spec.entry_point if isinstance(spec.entry_point, str) else repr(spec.entry_point)
+    text = json.dumps(
+        [source_digest, entry, spec.kwargs, spec.max_episode_steps], sort_keys=True, default=repr
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _task_modules(env_id: str) -> list[str]:
+    """The modules whose code decides a task's episodes: the suite's and the entry point's."""
+    entry = gym.spec(env_id).entry_point
+    names = ["envs", "agents"]
+    if isinstance(entry, str):
+        names.append(entry.split(":")[0].split(".")[0])
+    else:
+        names.append(entry.__module__.split(".")[0])
+    return names
 
 
 def plan_jobs(
@@ -113,7 +162,12 @@ def plan_jobs(
 
     import_packages(gym_packages)
     jobs = []
+    digests: dict[tuple[str, ...], str] = {}
     for env_id in env_ids:
+        modules = tuple(_task_modules(env_id))
+        if modules not in digests:
+            digests[modules] = code_digest(modules)
+        task_digest = _spec_digest(env_id, digests[modules])
         for name in agents_for(env_id):
             if agent_names is not None and name not in agent_names:
                 continue
@@ -123,7 +177,18 @@ def plan_jobs(
                 if folder is None:
                     continue
                 model, digest = str(folder), model_digest(folder)
-            jobs.append(Job(env_id, name, seed, episodes, model, tuple(gym_packages), digest))
+            jobs.append(
+                Job(
+                    env_id,
+                    name,
+                    seed,
+                    episodes,
+                    model,
+                    tuple(gym_packages),
+                    digest,
+                    task_digest,
+                )
+            )
     return jobs
 
 

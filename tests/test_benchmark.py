@@ -239,6 +239,32 @@ def test_a_result_of_another_job_or_policy_is_redone(tmp_path):
     assert ppo[0].model_digest == model_digest(ppo[0].model)
 
 
+def test_a_job_is_its_task_agent_seed_episodes_and_code_not_the_imported_modules(tmp_path):
+    from dataclasses import replace
+
+    from agents.benchmark import code_digest, is_current
+
+    (tmp_path / "my_tasks.py").write_text(EXTENSION)
+    sys.path.insert(0, str(tmp_path))
+    try:
+        plain = plan_jobs(["MinJerk/PointReach1D-v0"], 2, 0, ["zero"])
+        extended = plan_jobs(["MinJerk/PointReach1D-v0"], 2, 0, ["zero"], ["my_tasks"])
+        assert plain[0].identity() == extended[0].identity()
+        run_jobs(extended, tmp_path, workers=1, progress=False)
+        assert is_current(plain[0], tmp_path)  # a plain run reuses it
+        slow = plan_jobs(["MinJerk/SlowReach-v0"], 2, 0, ["zero"], ["my_tasks"])
+        # the user's task depends on the user's module: its source is in the digest
+        assert slow[0].code_digest != plain[0].code_digest
+        first = code_digest(["my_tasks"])
+        (tmp_path / "my_tasks.py").write_text(EXTENSION + "\n# edited\n")
+        sys.modules.pop("my_tasks")
+        assert code_digest(["my_tasks"]) != first
+        assert not is_current(replace(plain[0], code_digest="0" * 16), tmp_path)
+    finally:
+        sys.path.remove(str(tmp_path))
+        sys.modules.pop("my_tasks", None)
+
+
 def test_jobs_are_named_by_their_fields():
     job = Job("MinJerk/PointReach2D-v0", "feedback", 3, 10)
     assert job.stem == "PointReach2D-v0__feedback__s3__n10"
