@@ -63,9 +63,17 @@ class Job:
 
 
 def import_packages(packages: Iterable[str]) -> list[str]:
-    """Import ``envs`` and extra modules that register tasks; return the ids they added."""
+    """Import ``envs`` and extra modules that register tasks; return the ids they added.
+
+    The modules are found as Python finds them, and in the current folder: a user's
+    ``my_tasks.py`` beside them needs no ``PYTHONPATH``.
+    """
     import envs  # noqa: F401  (registers the suite)
 
+    packages = list(packages)
+    here = os.getcwd()
+    if packages and here not in sys.path and "" not in sys.path:
+        sys.path.append(here)
     before = set(gym.registry)
     for name in packages:
         importlib.import_module(name)

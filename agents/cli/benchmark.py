@@ -11,6 +11,11 @@ under ``<out>/figures/``. Each job's result is kept under ``<out>/jobs/``; a rer
 whose result exists (``--force`` redoes them). ``--launcher submitit`` sends the same jobs to
 Slurm (``--slurm KEY=VALUE`` passes executor parameters, e.g. ``slurm_partition=cpu``;
 ``--slurm cluster=local`` runs them with submitit's local executor).
+
+``--gym-packages my_tasks`` imports modules that register more tasks (found in the current
+folder too); then the tasks they add are benchmarked (not the suite, unless ``--envs`` names
+suite tasks), into ``./results_user`` unless ``--out`` says otherwise. The paths printed at
+the end are absolute.
 """
 
 from __future__ import annotations
@@ -52,7 +57,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--workers", type=_cli.positive_int, default=2, help="local worker processes"
     )
-    parser.add_argument("--out", type=Path, default=OUTPUT_ROOT / "results", help="output folder")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        help="output folder (default: the suite's results/; ./results_user for tasks of "
+        "--gym-packages)",
+    )
     parser.add_argument("--force", action="store_true", help="redo jobs whose result exists")
     parser.add_argument("--envs", nargs="*", help="only these task ids (default: all)")
     parser.add_argument("--agents", nargs="*", help="only these agents (default: all that apply)")
@@ -84,8 +94,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"cannot import a --gym-packages module: {error}")
     import envs
 
-    valid_envs = list(envs.ENV_IDS) + [i for i in added if i not in envs.ENV_IDS]
-    env_ids = args.envs if args.envs else valid_envs
+    extra = [i for i in added if i not in envs.ENV_IDS]
+    valid_envs = list(envs.ENV_IDS) + extra
+    env_ids = args.envs if args.envs else (extra or valid_envs)
+    if args.out is None:
+        outside = [i for i in env_ids if i not in envs.ENV_IDS]
+        args.out = Path.cwd() / "results_user" if outside else OUTPUT_ROOT / "results"
     for env_id in env_ids:
         _cli.check_choice(parser, "env", env_id, valid_envs)
     for name in args.agents or ():
@@ -131,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     elapsed = time.perf_counter() - started
     print(f"{len(ran)} jobs run, {len(skipped)} skipped (results exist), {elapsed:.1f} s")
     for path in paths:
-        print(f"wrote {path}")
+        print(f"wrote {Path(path).resolve()}")
     return 0
 
 

@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{args.agent} on {args.env}, {args.episodes} episodes (seed {args.seed}):")
     for key in keys:
         print(f"  {key:<16} {summary[key]['mean']:.6g} ± {summary[key]['ci95']:.2g}")
-    print(f"wrote {args.out}")
+    print(f"wrote {args.out.resolve()}")
     return 0
 
 
