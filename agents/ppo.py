@@ -7,12 +7,20 @@ takes RAW observations of the environment and applies the saved VecNormalize obs
 statistics itself when the run normalised observations, so it goes through the same
 evaluation path as every baseline.
 
+Loading checks the folder before it unpickles anything (:func:`check_model_folder`): a path to
+a ``model.zip`` stands for its folder; the folder must hold ``model.zip`` (or a checkpoint), a
+``config.yml`` that names the task (``env_id``), a complete SB3 archive, and
+``vecnormalize.pkl`` when that config normalised observations (``normalize`` with
+``norm_obs``), whose statistics must fit the policy's observations. Each refusal is a
+``FileNotFoundError`` (a missing file) or a ``ValueError`` (a corrupt one) naming the file.
+
 Model files (``model.zip``, ``vecnormalize.pkl``) are pickles: load them only from trusted
 sources.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import zipfile
@@ -29,6 +37,7 @@ from agents.training import (
     STATS_FILE,
     env_name,
     latest_checkpoint,
+    parse_normalize,
 )
 
 
@@ -42,6 +51,103 @@ def _find_config(folder: Path) -> Path | None:
         if (candidate / CONFIG_FILE).exists():
             return candidate / CONFIG_FILE
     return None
+
+
+#: The members of an SB3 ``model.zip`` that loading needs.
+MODEL_MEMBERS = ("data", "policy.pth")
+
+
+def check_model_zip(path: str | os.PathLike) -> int:
+    """The steps an SB3 ``model.zip`` was trained for, after checking the archive is complete.
+
+    Raises ``FileNotFoundError`` if it is missing and ``ValueError`` naming it when it is not
+    a zip (a truncated copy), misses a member SB3 needs or fails its checksums.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"PPO model {path} does not exist")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            missing = [name for name in MODEL_MEMBERS if name not in archive.namelist()]
+            if missing:
+                raise ValueError(
+                    f"corrupt PPO model {path}: no {', '.join(missing)} in the archive "
+                    "(not an SB3 model, or cut short)"
+                )
+            bad = archive.testzip()
+            if bad is not None:
+                raise ValueError(f"corrupt PPO model {path}: member {bad} fails its checksum")
+            data = json.loads(archive.read("data"))
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError) as error:
+        raise ValueError(
+            f"corrupt PPO model {path}: {error} (a truncated or partly copied file?)"
+        ) from error
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise ValueError(f"corrupt PPO model {path}: its data member: {error}") from error
+    try:
+        return int(data["num_timesteps"])
+    except (KeyError, TypeError, ValueError) as error:
+        raise ValueError(f"corrupt PPO model {path}: no step count in its data") from error
+
+
+def normalises_observations(hyperparams: dict) -> bool:
+    """Whether a run with these hyperparameters normalised its observations (VecNormalize's
+    ``norm_obs``, True unless the ``normalize`` entry turns it off)."""
+    normalize = parse_normalize(hyperparams.get("normalize"))
+    return normalize is not None and bool(normalize.get("norm_obs", True))
+
+
+def check_model_folder(
+    model_dir: str | os.PathLike, env_id: str | None = None
+) -> tuple[Path, dict[str, Any]]:
+    """The folder holding the ``model.zip`` to load and the run's config, checked, unloaded.
+
+    ``model_dir`` is a run folder, a ``checkpoints/step_N/`` folder or a ``model.zip`` in one
+    (its folder is used); a run folder without ``model.zip`` gives its latest checkpoint.
+    ``FileNotFoundError`` for a missing folder, model, config or statistics; ``ValueError``
+    for a corrupt one, another file given, or a policy trained on a task other than
+    ``env_id``.
+    """
+    folder = Path(model_dir)
+    if folder.is_file():
+        if folder.name != MODEL_FILE:
+            raise ValueError(
+                f"PPO model {folder} is a file, not a run folder: pass the folder that holds "
+                f"{MODEL_FILE}"
+            )
+        folder = folder.parent
+    if not folder.is_dir():
+        raise FileNotFoundError(f"PPO model folder {folder} does not exist")
+    if not (folder / MODEL_FILE).exists():
+        checkpoint = latest_checkpoint(folder)
+        if checkpoint is None:
+            raise FileNotFoundError(
+                f"PPO model folder {folder} has no {MODEL_FILE} and no checkpoints/"
+            )
+        folder = checkpoint
+    config_path = _find_config(folder)
+    if config_path is None:
+        raise FileNotFoundError(f"PPO model folder {folder} has no {CONFIG_FILE}")
+    try:
+        config = yaml.safe_load(config_path.read_text())
+        trained_on = config["env_id"]
+        if not isinstance(trained_on, str):
+            raise TypeError(f"env_id is {trained_on!r}, not a task id")
+        config["env_kwargs"] = dict(config.get("env_kwargs") or {})
+        hyperparams = config.get("hyperparams") or {}
+        norm_obs = normalises_observations(hyperparams)
+    except (yaml.YAMLError, KeyError, TypeError, ValueError, SyntaxError, NameError) as error:
+        raise ValueError(f"corrupt PPO config {config_path}: {error}") from error
+    if env_id is not None and env_id != trained_on:
+        raise ValueError(f"PPO model {folder} was trained on {trained_on!r}, not {env_id!r}")
+    check_model_zip(folder / MODEL_FILE)
+    if norm_obs and not (folder / STATS_FILE).is_file():
+        raise FileNotFoundError(
+            f"PPO model folder {folder} has no {STATS_FILE}, but its run normalised "
+            f"observations ({config_path} has normalize: {hyperparams.get('normalize')}); "
+            "without the statistics the policy would see raw observations"
+        )
+    return folder, config
 
 
 class PPOAgent:
@@ -82,8 +188,9 @@ class PPOAgent:
     ) -> PPOAgent:
         """Load a run folder (by default the shipped reference policy of ``env_id``).
 
-        Raises ``FileNotFoundError`` for a missing folder or model file and ``ValueError`` for
-        a corrupt one or a policy trained on another task, naming the path.
+        ``model_dir`` as for :func:`check_model_folder`, which checks it first. Raises
+        ``FileNotFoundError`` for a missing folder or file and ``ValueError`` for a corrupt one
+        or a policy trained on another task, naming the path.
         """
         if kwargs:
             raise ValueError(f"agent 'ppo' takes model=DIR and device=..., got {sorted(kwargs)}")
@@ -92,41 +199,28 @@ class PPOAgent:
                 raise ValueError(
                     "agent 'ppo' needs model=DIR when the environment has no registered id"
                 )
-            folder = default_model_dir(env_id)
-            if not folder.exists():
+            model_dir = default_model_dir(env_id)
+            if not model_dir.exists():
                 raise FileNotFoundError(
-                    f"no shipped PPO policy for {env_id!r}: {folder} does not exist "
+                    f"no shipped PPO policy for {env_id!r}: {model_dir} does not exist "
                     "(train one with scripts/train.py and pass model=DIR)"
                 )
-        else:
-            folder = Path(model_dir)
-        if not folder.is_dir():
-            raise FileNotFoundError(f"PPO model folder {folder} does not exist")
-        if not (folder / MODEL_FILE).exists():
-            checkpoint = latest_checkpoint(folder)
-            if checkpoint is None:
-                raise FileNotFoundError(
-                    f"PPO model folder {folder} has no {MODEL_FILE} and no checkpoints/"
-                )
-            folder = checkpoint
-        config_path = _find_config(folder)
-        if config_path is None:
-            raise FileNotFoundError(f"PPO model folder {folder} has no {CONFIG_FILE}")
-        try:
-            config = yaml.safe_load(config_path.read_text())
-            trained_on = config["env_id"]
-            env_kwargs = dict(config.get("env_kwargs") or {})
-        except (yaml.YAMLError, KeyError, TypeError) as error:
-            raise ValueError(f"corrupt PPO config {config_path}: {error}") from error
-        if env_id is not None and env_id != trained_on:
-            raise ValueError(f"PPO model {folder} was trained on {trained_on!r}, not {env_id!r}")
+        folder, config = check_model_folder(model_dir, env_id)
         import torch
         from stable_baselines3 import PPO
 
         torch.set_num_threads(1)
         try:
             model = PPO.load(folder / MODEL_FILE, device=device)
-        except (zipfile.BadZipFile, ValueError, KeyError, EOFError, RuntimeError) as error:
+        except (
+            zipfile.BadZipFile,
+            ValueError,
+            KeyError,
+            EOFError,
+            RuntimeError,
+            AssertionError,
+            OSError,
+        ) as error:
             raise ValueError(f"corrupt PPO model {folder / MODEL_FILE}: {error}") from error
         normalizer = None
         stats = folder / STATS_FILE
@@ -134,10 +228,26 @@ class PPOAgent:
             try:
                 with open(stats, "rb") as handle:
                     normalizer = pickle.load(handle)
-            except (pickle.UnpicklingError, EOFError, AttributeError, ValueError) as error:
+                normalizer.training = False
+                expected = model.observation_space.shape
+                if getattr(normalizer, "norm_obs", False):
+                    shape = tuple(normalizer.obs_rms.mean.shape)
+                    if shape != tuple(expected):
+                        raise ValueError(
+                            f"its observation moments have shape {shape}, the policy's "
+                            f"observations {tuple(expected)}"
+                        )
+            except (
+                pickle.UnpicklingError,
+                EOFError,
+                AttributeError,
+                ValueError,
+                TypeError,
+                IndexError,
+                ImportError,
+            ) as error:
                 raise ValueError(f"corrupt VecNormalize statistics {stats}: {error}") from error
-            normalizer.training = False
-        return cls(model, normalizer, trained_on, env_kwargs, folder)
+        return cls(model, normalizer, config["env_id"], config["env_kwargs"], folder)
 
     def predict(
         self,

@@ -18,7 +18,11 @@ A run folder (``scripts/train.py --out DIR``) holds::
     tb/                  TensorBoard logs (``eval/*`` holds the task's own metrics)
 
 Every file is written atomically (temp file in the same folder + ``os.replace``), so a run
-stopped at any moment leaves only complete files. Hyperparameters come from
+stopped at any moment leaves only complete files. :func:`train` checks everything first
+(:func:`prepare_run`: nothing written on a refusal), never trains into a folder that holds
+files unless it resumes that run or replaces it (``force``), creates a new run's folder when
+training starts and removes it again if the run stops before it saves a model
+(:func:`execute`). Hyperparameters come from
 ``hyperparams/ppo.yml`` in the rl-baselines3-zoo format (one block per env id, zoo keys only: a
 ``default`` block merged under each, YAML anchors, ``normalize``, ``policy_kwargs`` as a
 ``dict(...)`` string, schedules as ``lin_<value>``, ``env_kwargs``: arguments that define the
@@ -34,6 +38,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import csv
+import dataclasses
 import functools
 import io
 import json
@@ -91,6 +96,15 @@ RUN_KEYS = (
     "imitate_noise",
 )
 
+#: The largest step count a run takes (``n_timesteps``, ``--timesteps``, the frequencies).
+MAX_STEPS = 10**12
+STEPS_TEXT = "1e12"  # MAX_STEPS as messages write it
+#: Seeds are integers in [0, MAX_SEED]: numpy's legacy seeding (SB3's ``set_random_seed``)
+#: takes seeds below 2**32, and a run's copies use ``seed .. seed + n_envs - 1``.
+MAX_SEED = 2**31 - 1
+#: The most episodes of a periodic evaluation (the point-mass tasks run them as one batch).
+MAX_EVAL_EPISODES = 10_000
+
 MODEL_FILE = "model.zip"
 STATS_FILE = "vecnormalize.pkl"
 IMITATION_FILE = "imitation.json"
@@ -130,6 +144,23 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 
 def atomic_write_json(path: str | os.PathLike, value: Any) -> None:
     atomic_write_text(path, json.dumps(value, indent=2, sort_keys=False, default=_jsonable) + "\n")
+
+
+def creatable_problem(path: str | os.PathLike) -> str | None:
+    """Why ``path`` (a file or folder to write) could not be created, or None; creates nothing.
+
+    Its nearest existing ancestor (its parent, if it exists) must be a folder this process may
+    write into.
+    """
+    path = Path(path).absolute()
+    ancestor = path.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        return f"{ancestor} is not a folder"
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        return f"cannot write to {ancestor} (permission denied)"
+    return None
 
 
 def _jsonable(value: Any) -> Any:
@@ -583,7 +614,8 @@ POINT_VARIANTS = ("PointReach2D-TargetJump-v0", "PointReach2D-Perturbed-v0")
 
 
 def bars_for(name: str, summary: Mapping[str, float]) -> dict[str, dict[str, Any]]:
-    """Each bar of task ``name`` (folder name, variants like ``-order2`` use their base)."""
+    """Each bar of task ``name`` (folder name, variants like ``-order2`` use their base);
+    ``{}`` for a name without bars (the point-mass stage-1 presets, a user's task)."""
 
     def bar(value: float, limit: float, above: bool = False) -> dict[str, Any]:
         ok = value >= limit if above else value <= limit
@@ -627,8 +659,11 @@ def evaluate_bars(
 
     Deterministic policy; episodes j = 0..episodes-1 use seed ``seed + j``. For the variants
     (target jump, perturbation) the ``feedback`` agent runs on the same episodes and the jerk
-    cost is reported as the median per-episode ratio PPO / feedback. Writes
-    ``evaluation.json`` in ``model_dir`` when ``write``.
+    cost is reported as the median per-episode ratio PPO / feedback. ``bars`` holds the bars
+    of the run's task (:func:`bars_for`: the preset's name, else the env id), each with its
+    value, limit and ``pass``; ``all_bars_pass`` is whether every one passes, and null when the
+    task has no bar (``bars`` is then ``{}``: nothing was tested). Writes ``evaluation.json``
+    in ``model_dir`` when ``write``.
     """
     from agents.ppo import PPOAgent
 
@@ -665,7 +700,9 @@ def evaluate_bars(
             ),
         }
     result["bars"] = bars_for(name, summary)
-    result["all_bars_pass"] = all(b["pass"] for b in result["bars"].values())
+    # no bar, no verdict: a task without bars (a stage, a user's task) claims no pass
+    bars = result["bars"].values()
+    result["all_bars_pass"] = all(b["pass"] for b in bars) if result["bars"] else None
     training = model_dir / "training.json"
     if training.exists():
         result["training"] = json.loads(training.read_text())
@@ -880,6 +917,10 @@ class TrainingRun:
         self.critic_warmup = 0  # steps (build() reads the block's critic_warmup)
         self._wall_before = 0.0  # wall time of earlier sessions of a resumed run
         self._t0 = time.time()
+        #: True once the folder holds a model (a checkpoint or the final one): from then on it
+        #: is a run that ``--resume`` continues; ``on_first_save`` is called at that moment
+        self.saved = False
+        self.on_first_save: Callable[[], None] | None = None
 
     @functools.cached_property
     def machine(self) -> dict[str, Any]:
@@ -962,7 +1003,14 @@ class TrainingRun:
         for old in sorted(root.glob("step_*"))[:-keep]:
             shutil.rmtree(old, ignore_errors=True)
         self.write_training_json(finished=False)
+        self._mark_saved()
         return final
+
+    def _mark_saved(self) -> None:
+        if not self.saved:
+            self.saved = True
+            if self.on_first_save is not None:
+                self.on_first_save()
 
     def write_training_json(self, finished: bool, interrupted: bool = False) -> None:
         steps = int(self.model.num_timesteps)
@@ -1094,17 +1142,20 @@ class TrainingRun:
         callback_list.append(stop_cb_cls(stop))
         callbacks = CallbackList(callback_list)
         remaining = self.total_timesteps - self.model.num_timesteps
+        if remaining <= 0:  # train() refuses these: a run that has its steps is finished
+            raise ValueError(
+                f"nothing to learn: {self.model.num_timesteps} steps done of {self.total_timesteps}"
+            )
         interrupted = False
         try:
             with stop.handling(signal.SIGINT, signal.SIGTERM):
-                if remaining > 0:
-                    self.model.learn(
-                        remaining,
-                        callback=callbacks,
-                        reset_num_timesteps=self.model.num_timesteps == 0,
-                        tb_log_name="PPO",
-                        progress_bar=progress_bar,
-                    )
+                self.model.learn(
+                    remaining,
+                    callback=callbacks,
+                    reset_num_timesteps=self.model.num_timesteps == 0,
+                    tb_log_name="PPO",
+                    progress_bar=progress_bar,
+                )
         except KeyboardInterrupt:
             interrupted = True
         interrupted = interrupted or (
@@ -1113,7 +1164,11 @@ class TrainingRun:
         if interrupted:
             path = self.save_checkpoint()
             self.write_training_json(finished=False, interrupted=True)
-            print(f"interrupted at {self.model.num_timesteps} steps; checkpoint {path}")
+            print(
+                f"interrupted at {self.model.num_timesteps} steps; wrote the checkpoint "
+                f"{path.absolute()} (--resume {self.out.absolute()} continues the run)",
+                flush=True,
+            )
             return False
         # The last periodic evaluation ran before the last update: evaluate the final model.
         eval_cb.init_callback(self.model)
@@ -1121,6 +1176,7 @@ class TrainingRun:
         eval_cb._on_training_end()
         self.save_model(self.out)
         self.write_training_json(finished=True)
+        self._mark_saved()
         return True
 
 
@@ -1383,14 +1439,565 @@ def latest_checkpoint(run_dir: Path) -> Path | None:
     return found[-1] if found else None
 
 
-def train(
+# ---- run folders: the plan, its checks, training ----------------------------------------------
+
+
+@dataclasses.dataclass
+class RunPlan:
+    """What a training command will do, decided and checked before anything is written.
+
+    ``out`` is the absolute run folder. ``resume_from`` is the folder whose ``model.zip`` a
+    resumed run continues (the run folder's final model or its latest checkpoint) and
+    ``steps_done`` its steps; ``finished`` marks a resumed run whose final model already has
+    ``total_timesteps`` (nothing to do); ``replace`` marks an existing run folder that a new
+    run replaces (``force``).
+    """
+
+    out: Path
+    env_id: str
+    preset: str
+    seed: int
+    hyperparams: dict[str, Any]
+    total_timesteps: int
+    run_options: dict[str, Any]
+    gym_packages: list[str]
+    resume_from: Path | None = None
+    steps_done: int = 0
+    finished: bool = False
+    replace: bool = False
+    wall_before: float = 0.0
+
+
+def _whole_number(name: str, value: Any, low: int, high: int, unit: str = "") -> int:
+    """``value`` as an int in [low, high]; 2e5 and "2e5" (YAML reads 2e5 as text) pass, True,
+    2.5, NaN and inf do not. ValueError naming ``name`` otherwise."""
+    number = float("nan")
+    if not isinstance(value, bool):
+        try:
+            number = float(value)
+        except (TypeError, ValueError, OverflowError):
+            pass
+    if not (math.isfinite(number) and number.is_integer() and low <= number <= high):
+        span = f"[{low}, {STEPS_TEXT if high == MAX_STEPS else high}]"
+        raise ValueError(f"{name} must be a whole number{unit} in {span}, got {value!r}")
+    return int(number)
+
+
+def _steps(name: str, value: Any) -> int:
+    return _whole_number(name, value, 1, MAX_STEPS, " of steps")
+
+
+def _check_env_kwargs(env_id: str, env_kwargs: Mapping, train_env_kwargs: Mapping) -> None:
+    """Make the task with each set of arguments once (a misspelt keyword, a bad value)."""
+    import gymnasium as gym
+
+    for key, kwargs in (("env_kwargs", env_kwargs), ("train_env_kwargs", train_env_kwargs)):
+        try:
+            gym.make(env_id, **kwargs).close()
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{key} {dict(kwargs)} do not make {env_id}: {error}") from None
+
+
+def check_hyperparams(hyperparams: Mapping[str, Any], env_id: str, new_run: bool = True) -> None:
+    """Check a merged block as far as it can be without training: ValueError naming the key.
+
+    The step counts and options of the run (``n_timesteps``, ``n_envs``, ``critic_warmup``,
+    ``lr_warmup``, ``init_statistics``), ``normalize``, the schedules and ``policy_kwargs``,
+    that every other key is an argument of SB3's ``PPO``; for a new run also ``policy``, the
+    ``imitate`` options, ``init_from`` (FileNotFoundError without its ``model.zip``) and
+    ``env_kwargs`` / ``train_env_kwargs`` (the task is made with each).
+    """
+    import inspect
+
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    hp = hyperparams
+    if not isinstance(hp, Mapping):
+        raise ValueError(f"a hyperparameter block must be a mapping, got {hp!r}")
+    if hp.get("n_timesteps") is not None:
+        _steps("n_timesteps", hp["n_timesteps"])
+    _whole_number("n_envs", hp.get("n_envs", 16), 1, 100_000)
+    _steps_option(hp, "critic_warmup")
+    _steps_option(hp, "lr_warmup")
+    _bool_option(hp, "init_statistics", True)
+
+    def parse(key: str, parser: Callable[[Any], Any]) -> Any:
+        try:
+            return parser(hp.get(key))
+        except (SyntaxError, NameError, TypeError, AttributeError, ValueError) as error:
+            text = str(error)
+            raise ValueError(text if key in text else f"{key} {hp.get(key)!r}: {text}") from None
+
+    normalize = parse("normalize", parse_normalize)
+    if normalize is not None:
+        accepted = set(inspect.signature(VecNormalize.__init__).parameters) - {"self", "venv"}
+        unknown = sorted(set(normalize) - accepted)
+        if unknown:
+            raise ValueError(
+                f"normalize: unknown keys {unknown}; VecNormalize takes {sorted(accepted)}"
+            )
+    for key in ("learning_rate", "clip_range", "clip_range_vf"):
+        if hp.get(key) is not None:
+            parse(key, parse_schedule)
+    if "policy_kwargs" in hp:
+        parse("policy_kwargs", parse_policy_kwargs)
+    for key in ("env_kwargs", "train_env_kwargs"):
+        if hp.get(key) is not None and not isinstance(hp[key], Mapping):
+            raise ValueError(f"{key} must be a mapping of keyword arguments, got {hp[key]!r}")
+    accepted = set(inspect.signature(PPO.__init__).parameters) - {"self", "policy", "env"}
+    unknown = sorted(set(hp) - set(RUN_KEYS) - {"env_id"} - accepted)
+    if unknown:
+        raise ValueError(
+            f"unknown hyperparameters {unknown}: neither arguments of PPO nor run keys "
+            f"({', '.join(RUN_KEYS)})"
+        )
+    if not new_run:
+        return
+    policy = hp.get("policy", "MlpPolicy")
+    resolved = resolve_policy(policy)
+    if isinstance(resolved, str) and resolved not in PPO.policy_aliases:
+        raise ValueError(
+            f"policy {policy!r} is neither one of {sorted(PPO.policy_aliases)} nor a dotted "
+            "path to a policy class"
+        )
+    imitation = imitation_options(hp, env_id)
+    if imitation is not None and normalize is not None and normalize.get("norm_obs", True):
+        raise ValueError("imitate needs normalize with norm_obs False (or no normalize)")
+    if hp.get("init_from"):
+        folder = _source_folder(hp["init_from"])
+        if not (folder / MODEL_FILE).is_file():
+            raise FileNotFoundError(f"init_from {hp['init_from']}: no {MODEL_FILE} in {folder}")
+    env_kwargs = dict(hp.get("env_kwargs") or {})
+    _check_env_kwargs(env_id, env_kwargs, {**env_kwargs, **(hp.get("train_env_kwargs") or {})})
+
+
+def _import_tasks(gym_packages: Sequence[str]) -> list[str]:
+    """The registered ids once ``gym_packages`` are imported (ValueError if one cannot be)."""
+    from agents.benchmark import import_packages
+
+    try:
+        added = import_packages(list(gym_packages))
+    except ImportError as error:
+        raise ValueError(f"--gym-packages: cannot import a module: {error}") from None
+    return sorted(set(env_ids()) | set(added))
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    if not path.exists():
+        return {}
+    try:
+        value = json.loads(path.read_text())
+    except (OSError, ValueError) as error:
+        raise ValueError(f"corrupt {path}: {error}") from None
+    if not isinstance(value, dict):
+        raise ValueError(f"corrupt {path}: not a JSON object")
+    return value
+
+
+def _is_run_folder(folder: Path) -> bool:
+    """Whether ``folder`` was written by a training run (its config and command line)."""
+    return (folder / CONFIG_FILE).is_file() and (folder / "command.txt").is_file()
+
+
+def _describe_folder(folder: Path) -> str:
+    try:
+        info = _read_json(folder / "training.json")
+    except ValueError:
+        info = {}
+    if info.get("steps") is not None:
+        state = "finished" if info.get("finished") else "not finished"
+        return f"a run of {info['steps']} of {info.get('n_timesteps')} steps, {state}"
+    if _is_run_folder(folder):
+        return "a run that saved no model"
+    return "files that are not a run"
+
+
+def _resume_source(run_dir: Path) -> tuple[Path, int, bool]:
+    """(folder of the model to continue, its steps, whether it is the final model): the final
+    ``model.zip`` or the latest checkpoint, whichever has more steps (the final one at a
+    tie). Each is checked (:func:`agents.ppo.check_model_zip`)."""
+    from agents.ppo import check_model_zip
+
+    candidates = []
+    if (run_dir / MODEL_FILE).exists():
+        candidates.append((check_model_zip(run_dir / MODEL_FILE), 1, run_dir))
+    checkpoint = latest_checkpoint(run_dir)
+    if checkpoint is not None:
+        candidates.append((check_model_zip(checkpoint / MODEL_FILE), 0, checkpoint))
+    if not candidates:
+        raise FileNotFoundError(
+            f"--resume {run_dir}: no {MODEL_FILE} and no checkpoint (the run saved no model; "
+            "--force replaces the folder with a new run)"
+        )
+    steps, final, folder = max(candidates)
+    return folder, steps, bool(final)
+
+
+def _run_options(
+    saved: Mapping[str, Any],
+    native: bool,
+    eval_freq: Any,
+    eval_episodes: Any,
+    checkpoint_freq: Any,
+) -> dict[str, int]:
+    def pick(given: Any, key: str, default: int) -> Any:
+        return given if given is not None else (saved.get(key) or default)
+
+    return {
+        "eval_freq": _steps(
+            "--eval-freq",
+            pick(eval_freq, "eval_freq", 250_000 if native else 50_000),
+        ),
+        "eval_episodes": _whole_number(
+            "--eval-episodes",
+            pick(eval_episodes, "eval_episodes", 100 if native else 20),
+            1,
+            MAX_EVAL_EPISODES,
+        ),
+        "checkpoint_freq": _steps(
+            "--checkpoint-freq",
+            pick(
+                checkpoint_freq,
+                "checkpoint_freq",
+                1_000_000 if native else 100_000,
+            ),
+        ),
+    }
+
+
+def _plan_resume(
+    resume: str | os.PathLike,
+    env_id: str | None,
+    timesteps: int | None,
+    gym_packages: Sequence[str],
+    options: tuple[Any, Any, Any],
+) -> RunPlan:
+    run_dir = Path(resume).absolute()
+    if not run_dir.is_dir():
+        raise FileNotFoundError(f"--resume {run_dir}: no such folder")
+    config_path = run_dir / CONFIG_FILE
+    if not config_path.is_file():
+        raise FileNotFoundError(f"--resume {run_dir}: no {CONFIG_FILE} (not a run folder)")
+    try:
+        config = yaml.safe_load(config_path.read_text())
+    except yaml.YAMLError as error:
+        raise ValueError(f"--resume {run_dir}: corrupt {CONFIG_FILE}: {error}") from None
+    needed = ("env_id", "preset", "seed", "n_timesteps", "hyperparams")
+    if not isinstance(config, Mapping) or any(key not in config for key in needed):
+        raise ValueError(f"--resume {run_dir}: {CONFIG_FILE} lacks one of {', '.join(needed)}")
+    if env_id is not None and env_id != config["env_id"]:
+        raise ValueError(f"--env {env_id}: the run in {run_dir} trains {config['env_id']}")
+    saved = config.get("run") or {}
+    gym_packages = list(dict.fromkeys([*saved.get("gym_packages", []), *gym_packages]))
+    env_id = config["env_id"]
+    if env_id not in _import_tasks(gym_packages):
+        raise ValueError(
+            f"--resume {run_dir}: its task {env_id!r} is not registered (--gym-packages names "
+            "the module that registers it)"
+        )
+    hyperparams = dict(config["hyperparams"] or {})
+    try:
+        check_hyperparams(hyperparams, env_id, new_run=False)
+        seed = _whole_number("seed", config["seed"], 0, MAX_SEED)
+        recorded = _steps("n_timesteps", config["n_timesteps"])
+    except ValueError as error:
+        raise ValueError(f"--resume {run_dir}: {config_path.name}: {error}") from None
+    total = recorded if timesteps is None else timesteps
+    source, steps_done, final = _resume_source(run_dir)
+    if parse_normalize(hyperparams.get("normalize")) is not None:
+        if not (source / STATS_FILE).is_file():
+            raise FileNotFoundError(
+                f"--resume {run_dir}: no {STATS_FILE} in {source}, but the run normalises "
+                f"(normalize: {hyperparams.get('normalize')})"
+            )
+    finished = steps_done >= total
+    if finished and not final:
+        raise ValueError(
+            f"--timesteps {total}: the run in {run_dir} has {steps_done} steps in its latest "
+            f"checkpoint and no final model of them; give --timesteps above {steps_done} to "
+            "finish it"
+        )
+    options = _run_options(saved, has_native_vector_env(env_id), *options)
+    if gym_packages:
+        options["gym_packages"] = gym_packages
+    previous = _read_json(run_dir / "training.json")
+    return RunPlan(
+        out=run_dir,
+        env_id=env_id,
+        preset=config["preset"],
+        seed=seed,
+        hyperparams=hyperparams,
+        total_timesteps=total,
+        run_options=options,
+        gym_packages=gym_packages,
+        resume_from=source,
+        steps_done=steps_done,
+        finished=finished,
+        wall_before=float(previous.get("wall_time_s") or 0.0),
+    )
+
+
+def prepare_run(
     env_id: str | None = None,
-    timesteps: int | None = None,
-    seed: int = 0,
+    timesteps: Any = None,
+    seed: int | None = None,
     out: str | os.PathLike | None = None,
     resume: str | os.PathLike | None = None,
     preset: str | None = None,
-    hyperparams_path: str | os.PathLike = HYPERPARAMS_PATH,
+    hyperparams_path: str | os.PathLike | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    eval_freq: Any = None,
+    eval_episodes: Any = None,
+    checkpoint_freq: Any = None,
+    gym_packages: Sequence[str] = (),
+    force: bool = False,
+) -> RunPlan:
+    """Decide and check what :func:`train` will do; reads files, writes nothing.
+
+    Every argument is checked here, with the hyperparameter block (:func:`load_hyperparams`,
+    :func:`check_hyperparams`), the run folder and, on resume, the run's config and model
+    files. ``ValueError`` (``FileNotFoundError`` for a missing file), whose message names the
+    command-line option, for anything that would stop the run.
+
+    A new run goes to ``out`` (default ``runs/<preset>__seed<S>``); an existing folder that is
+    not empty is refused unless ``force`` and it is a run folder (``config.yml`` and
+    ``command.txt``), which the new run then replaces. ``resume`` continues that folder's run
+    with its own configuration (``preset``, ``seed``, ``out``, ``hyperparams_path``,
+    ``overrides`` and ``force`` are refused with it; ``env_id`` must be the run's);
+    ``timesteps`` then sets a new total, and a run whose final model has the total is
+    ``finished``.
+    """
+    timesteps = None if timesteps is None else _steps("--timesteps", timesteps)
+    options = (eval_freq, eval_episodes, checkpoint_freq)
+    if resume is not None:
+        given = {
+            "--out": out,
+            "--preset": preset,
+            "--hyperparams": hyperparams_path,
+            "--seed": seed,
+            "--force": force or None,
+            "overrides": overrides or None,
+        }
+        conflicts = [name for name, value in given.items() if value is not None]
+        if conflicts:
+            verb = "applies" if len(conflicts) == 1 else "apply"
+            raise ValueError(
+                f"--resume continues a run with its own {CONFIG_FILE}: {', '.join(conflicts)} "
+                f"{verb} only to a new run"
+            )
+        return _plan_resume(resume, env_id, timesteps, gym_packages, options)
+    seed = 0 if seed is None else _whole_number("--seed", seed, 0, MAX_SEED)
+    path = Path(HYPERPARAMS_PATH if hyperparams_path is None else hyperparams_path)
+    if not path.is_file():
+        raise FileNotFoundError(f"--hyperparams {path}: no such file")
+    ids = _import_tasks(gym_packages)
+    if env_id is None:
+        raise ValueError("--env is required (or --resume DIR); valid ids: " + ", ".join(ids))
+    if env_id not in ids:
+        raise ValueError(f"--env {env_id}: unknown env id; valid ids: " + ", ".join(ids))
+    preset = preset or env_id
+    option = "--preset" if preset != env_id else "--env"
+    try:
+        hyperparams = load_hyperparams(preset, path)
+    except KeyError as error:
+        raise ValueError(f"{option} {preset}: {error.args[0]}") from None
+    except yaml.YAMLError as error:
+        raise ValueError(f"--hyperparams {path}: not valid YAML: {error}") from None
+    except ValueError as error:
+        raise ValueError(f"--hyperparams {path}: {error}") from None
+    hyperparams.setdefault("env_id", env_id)
+    if hyperparams["env_id"] != env_id:
+        raise ValueError(f"--preset {preset} is for {hyperparams['env_id']}, not --env {env_id}")
+    hyperparams.update(overrides or {})
+    try:
+        check_hyperparams(hyperparams, env_id)
+        if timesteps is None:
+            if hyperparams.get("n_timesteps") is None:
+                raise ValueError("no n_timesteps in the block: give --timesteps")
+            timesteps = _steps("n_timesteps", hyperparams["n_timesteps"])
+    except ValueError as error:
+        raise ValueError(f"{option} {preset} ({path}): {error}") from None
+    folder = Path(out) if out is not None else RUNS_DIR / f"{env_name(preset)}__seed{seed}"
+    folder = folder.absolute()
+    replace = False
+    if folder.exists():
+        if not folder.is_dir():
+            raise ValueError(f"--out {folder} is a file; give a folder for the run")
+        if any(folder.iterdir()):
+            what = _describe_folder(folder)
+            if not force:
+                raise ValueError(
+                    f"run folder {folder} exists ({what}): --resume {folder} continues it, "
+                    "--force replaces it, --out DIR trains into another folder"
+                )
+            if not _is_run_folder(folder):
+                raise ValueError(
+                    f"--force replaces a run folder only; {folder} holds {what} (no "
+                    f"{CONFIG_FILE} and command.txt): choose another --out"
+                )
+            replace = True
+    problem = creatable_problem(folder)
+    if problem is not None:
+        raise ValueError(f"--out {folder}: {problem}")
+    return RunPlan(
+        out=folder,
+        env_id=env_id,
+        preset=preset,
+        seed=seed,
+        hyperparams=hyperparams,
+        total_timesteps=timesteps,
+        run_options=_run_options({}, has_native_vector_env(env_id), *options)
+        | ({"gym_packages": list(gym_packages)} if gym_packages else {}),
+        gym_packages=list(gym_packages),
+        replace=replace,
+    )
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts():
+    """SIGTERM raises KeyboardInterrupt here (main thread only), so that the cleanup of a new
+    run folder runs when a scheduler stops the process before training starts."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextlib.contextmanager
+def _new_run_folder(run: TrainingRun, replace: bool):
+    """Create a new run's folder; remove it if the run stops before it saves a model.
+
+    With ``replace`` the existing folder is first renamed to ``.<name>.replaced-<pid>`` beside
+    it; it is deleted when the new run saves its first model (a checkpoint or the final one)
+    and renamed back if the new run stops before.
+    """
+    out = run.out
+    aside = None
+    if replace:
+        aside = out.with_name(f".{out.name}.replaced-{os.getpid()}")
+        shutil.rmtree(aside, ignore_errors=True)
+        os.rename(out, aside)
+        print(
+            f"--force: the run in {out} is moved aside to {aside}, deleted when the new run "
+            "saves its first checkpoint and put back if it stops before",
+            flush=True,
+        )
+    created = not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+
+    def drop_replaced() -> None:
+        if aside is not None:
+            shutil.rmtree(aside, ignore_errors=True)
+
+    run.on_first_save = drop_replaced
+    try:
+        yield
+    except BaseException:
+        if run.saved:
+            print(
+                f"the run stopped; {out} keeps its checkpoints (--resume {out} continues it)",
+                file=sys.stderr,
+                flush=True,
+            )
+        else:
+            shutil.rmtree(out, ignore_errors=True)
+            if not created:
+                out.mkdir()
+            note = f"{'removed' if created else 'emptied'} {out}"
+            if aside is not None:
+                os.rename(aside, out)
+                note += ", and put the run it replaced back"
+            print(f"the run stopped before it saved a model: {note}", file=sys.stderr, flush=True)
+        raise
+
+
+def execute(
+    plan: RunPlan,
+    progress_bar: bool = True,
+    evaluate: bool = True,
+    argv: Sequence[str] | None = None,
+) -> Path:
+    """Carry out a :func:`prepare_run` plan; returns the run folder (absolute).
+
+    A finished run is left as it is (a message says so). A new run's folder is created when
+    training starts and removed again if the run fails or is interrupted before it saves its
+    first model, so a folder that is left always holds a model that ``--resume`` continues and
+    ``agents.make("ppo", env, model=DIR)`` loads. A resumed run writes its ``config.yml`` (the
+    new total) and the command line only once its model is loaded. Interrupted (Ctrl-C,
+    SIGTERM): the checkpoint is saved and KeyboardInterrupt raised. Prints the folder.
+    """
+    out = plan.out
+    if plan.finished:
+        print(
+            f"the run in {out} is finished: {plan.steps_done} steps done of "
+            f"{plan.total_timesteps} requested; nothing to do, nothing written (--timesteps "
+            f"above {plan.steps_done} extends it)",
+            flush=True,
+        )
+        return out
+    from agents.benchmark import import_packages
+
+    argv = list(sys.argv if argv is None else argv)
+    import_packages(plan.gym_packages)
+    run = TrainingRun(
+        out, plan.env_id, plan.preset, plan.seed, plan.hyperparams, plan.total_timesteps
+    )
+    run.run_options = dict(plan.run_options)
+    run._wall_before = plan.wall_before
+    options = plan.run_options
+    with _sigterm_interrupts():
+        if plan.resume_from is not None:
+            run.saved = True  # an existing run: never removed
+            run.build(plan.resume_from)
+            run.write_metadata(argv)
+            guard = contextlib.nullcontext()
+        else:
+            guard = _new_run_folder(run, plan.replace)
+        with guard:
+            if plan.resume_from is None:
+                run.write_metadata(argv)
+                run.build(None)
+            print(
+                f"{'resuming' if plan.resume_from else 'training'} {plan.env_id} (preset "
+                f"{plan.preset}, seed {plan.seed}) from {run.model.num_timesteps} to "
+                f"{plan.total_timesteps} steps -> {out}",
+                flush=True,
+            )
+            finished = run.learn(
+                options["eval_freq"],
+                options["eval_episodes"],
+                options["checkpoint_freq"],
+                progress_bar,
+            )
+            run.venv.close()
+        if not finished:
+            raise KeyboardInterrupt
+        print(f"wrote {out}", flush=True)
+        if evaluate:
+            result = evaluate_bars(out)
+            shown = {key: result[key] for key in ("summary", "bars", "all_bars_pass")}
+            print(json.dumps(shown, indent=1))
+            print(f"wrote {out / 'evaluation.json'}", flush=True)
+    return out
+
+
+def train(
+    env_id: str | None = None,
+    timesteps: Any = None,
+    seed: int | None = None,
+    out: str | os.PathLike | None = None,
+    resume: str | os.PathLike | None = None,
+    preset: str | None = None,
+    hyperparams_path: str | os.PathLike | None = None,
     overrides: Mapping[str, Any] | None = None,
     eval_freq: int | None = None,
     eval_episodes: int | None = None,
@@ -1399,88 +2006,34 @@ def train(
     evaluate: bool = True,
     argv: Sequence[str] | None = None,
     gym_packages: Sequence[str] = (),
+    force: bool = False,
 ) -> Path:
     """Train (or resume) one PPO run; returns its folder. See ``scripts/train.py --help``.
 
-    ``overrides`` replace hyperparameters of the preset (tests use a tiny network). On resume
-    the run's own ``config.yml`` is authoritative; ``timesteps`` then sets a new total.
-    ``gym_packages`` are modules imported first that register further tasks (a task added
-    outside the project); they are recorded in ``config.yml`` and imported again on resume.
+    :func:`prepare_run` checks everything first (ValueError or FileNotFoundError, nothing
+    written), then :func:`execute` trains. ``overrides`` replace hyperparameters of the preset
+    (tests use a tiny network); ``seed`` defaults to 0 and ``hyperparams_path`` to
+    hyperparams/ppo.yml. On resume the run's own ``config.yml`` is authoritative;
+    ``timesteps`` then sets a new total. ``gym_packages`` are modules imported first that
+    register further tasks (a task added outside the project); they are recorded in
+    ``config.yml`` and imported again on resume.
     """
-    from agents.benchmark import import_packages
-
-    argv = list(sys.argv if argv is None else argv)
-    gym_packages = list(gym_packages)
-    resume_from = None
-    if resume is not None:
-        run_dir = Path(resume)
-        config_path = run_dir / CONFIG_FILE
-        if not config_path.exists():
-            raise FileNotFoundError(f"--resume {run_dir}: no {CONFIG_FILE} (not a run folder)")
-        config = yaml.safe_load(config_path.read_text())
-        saved_packages = config.get("run", {}).get("gym_packages", [])
-        gym_packages = list(dict.fromkeys([*saved_packages, *gym_packages]))
-        env_id, preset, seed = config["env_id"], config["preset"], int(config["seed"])
-        hyperparams = config["hyperparams"]
-        total = int(timesteps if timesteps is not None else config["n_timesteps"])
-        out_dir = run_dir
-        resume_from = latest_checkpoint(run_dir)
-        training_json = run_dir / "training.json"
-        if (run_dir / MODEL_FILE).exists() and (
-            resume_from is None or json.loads(training_json.read_text()).get("finished", False)
-        ):
-            resume_from = run_dir  # a finished run continues from its final model
-        if resume_from is None:
-            raise FileNotFoundError(f"--resume {run_dir}: no checkpoint and no {MODEL_FILE}")
-    else:
-        if env_id is None:
-            raise ValueError("env_id is required unless resuming")
-        preset = preset or env_id
-        hyperparams = load_hyperparams(preset, hyperparams_path)
-        hyperparams.setdefault("env_id", env_id)
-        if hyperparams["env_id"] != env_id:
-            raise ValueError(f"preset {preset!r} is for {hyperparams['env_id']!r}, not {env_id!r}")
-        hyperparams.update(overrides or {})
-        total = int(float(timesteps if timesteps is not None else hyperparams["n_timesteps"]))
-        out_dir = Path(out) if out is not None else RUNS_DIR / f"{env_name(preset)}__seed{seed}"
-    import_packages(gym_packages)
-    run = TrainingRun(out_dir, env_id, preset, seed, hyperparams, total)
-    native = has_native_vector_env(env_id)
-    saved = config.get("run", {}) if resume is not None else {}
-    eval_freq = int(eval_freq or saved.get("eval_freq") or (250_000 if native else 50_000))
-    eval_episodes = int(eval_episodes or saved.get("eval_episodes") or (100 if native else 20))
-    checkpoint_freq = int(
-        checkpoint_freq or saved.get("checkpoint_freq") or (1_000_000 if native else 100_000)
+    plan = prepare_run(
+        env_id=env_id,
+        timesteps=timesteps,
+        seed=seed,
+        out=out,
+        resume=resume,
+        preset=preset,
+        hyperparams_path=hyperparams_path,
+        overrides=overrides,
+        eval_freq=eval_freq,
+        eval_episodes=eval_episodes,
+        checkpoint_freq=checkpoint_freq,
+        gym_packages=gym_packages,
+        force=force,
     )
-    run.run_options = {
-        "eval_freq": eval_freq,
-        "eval_episodes": eval_episodes,
-        "checkpoint_freq": checkpoint_freq,
-    }
-    if gym_packages:
-        run.run_options["gym_packages"] = gym_packages
-    run.write_metadata(argv)
-    if resume_from is not None:
-        previous = (
-            json.loads((out_dir / "training.json").read_text())
-            if (out_dir / "training.json").exists()
-            else {}
-        )
-        run._wall_before = float(previous.get("wall_time_s", 0.0))
-    run.build(resume_from)
-    print(
-        f"{'resuming' if resume_from else 'training'} {env_id} (preset {preset}, seed {seed}) "
-        f"from {run.model.num_timesteps} to {total} steps -> {out_dir}",
-        flush=True,
-    )
-    finished = run.learn(eval_freq, eval_episodes, checkpoint_freq, progress_bar)
-    run.venv.close()
-    if finished and evaluate:
-        result = evaluate_bars(out_dir)
-        print(json.dumps({"summary": result["summary"], "bars": result["bars"]}, indent=1))
-    if not finished:
-        raise KeyboardInterrupt
-    return out_dir
+    return execute(plan, progress_bar=progress_bar, evaluate=evaluate, argv=argv)
 
 
 def export_reference(run_dir: str | os.PathLike, name: str | None = None) -> Path:

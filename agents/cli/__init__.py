@@ -10,19 +10,42 @@
 In a checkout ``python scripts/<name>.py`` runs the same ``main``. Outputs with a default
 place (the benchmark's ``results/``, training's ``runs/``) go under
 ``agents.training.OUTPUT_ROOT``: the repository root in a checkout, the current folder in an
-installed copy. Bad arguments exit with status 2. Importing this package sets ``MUJOCO_GL``
-to ``egl`` unless it is set.
+installed copy. Importing this package sets ``MUJOCO_GL`` to ``egl`` unless it is set.
+
+A command checks its whole command line before it writes a file or starts work. A bad value
+exits with status 2 and one line on stderr that names the option and what it accepts, e.g.
+``train.py: error: argument --timesteps: must be a whole number of steps in [1, 1e12] (such
+as 200000 or 2e5), got 'inf'``: :class:`ArgumentParser` prints argparse's errors on one line,
+and the types below (``type=`` of ``add_argument``) and the ``check_*`` functions say what an
+option accepts.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from agents.training import MAX_SEED, MAX_STEPS, STEPS_TEXT, creatable_problem  # noqa: E402
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse's parser with errors on one line of stderr (``prog: error: ...``), status 2.
+
+    The usage is left to ``--help``, so the line that names the bad option is the whole
+    message.
+    """
+
+    def error(self, message: str):
+        message = " ".join(str(message).split())
+        self.exit(2, f"{self.prog}: error: {message} (--help lists the options)\n")
+
 
 def positive_int(text: str) -> int:
+    """An integer >= 1 (an episode count, a number of workers)."""
     try:
         value = int(text)
     except ValueError as error:
@@ -33,6 +56,7 @@ def positive_int(text: str) -> int:
 
 
 def nonnegative_int(text: str) -> int:
+    """An integer >= 0."""
     try:
         value = int(text)
     except ValueError as error:
@@ -40,6 +64,87 @@ def nonnegative_int(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
     return value
+
+
+def int_range(low: int, high: int):
+    """A type for ``add_argument``: an integer in [low, high]."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = low - 1
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be an integer in [{low}, {high}], got {text!r}")
+        return value
+
+    parse.__name__ = f"integer in [{low}, {high}]"
+    return parse
+
+
+def seed(text: str) -> int:
+    """A seed: an integer in [0, MAX_SEED]."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be an integer in [0, {MAX_SEED}], got {text!r}")
+    return value
+
+
+def steps(text: str) -> int:
+    """A whole number of environment steps in [1, MAX_STEPS], written ``200000`` or ``2e5``."""
+    message = (
+        f"must be a whole number of steps in [1, {STEPS_TEXT}] (such as 200000 or 2e5), "
+        f"got {text!r}"
+    )
+    try:
+        value = int(text)
+    except ValueError:
+        try:
+            number = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(message) from None
+        if not (math.isfinite(number) and number.is_integer()):
+            raise argparse.ArgumentTypeError(message) from None
+        value = int(number)
+    if not 1 <= value <= MAX_STEPS:
+        raise argparse.ArgumentTypeError(message)
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (a duration in seconds)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return value
+
+
+def existing_file(text: str) -> Path:
+    """The path of a file that exists (an input such as ``--hyperparams``)."""
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a folder; give a file")
+    if not path.is_file():
+        raise argparse.ArgumentTypeError(f"no such file: {text}")
+    return path
+
+
+def check_output_file(parser: argparse.ArgumentParser, option: str, path: Path | None) -> None:
+    """Exit with status 2 unless ``path`` (an option's output file) can be written; creates
+    nothing. None (the option not given) passes."""
+    if path is None:
+        return
+    if Path(path).is_dir():
+        parser.error(f"{option} {path} is a folder; give the file to write")
+    problem = creatable_problem(path)
+    if problem is not None:
+        parser.error(f"{option} {path}: {problem}")
 
 
 def check_choice(parser: argparse.ArgumentParser, name: str, value: str, valid) -> None:

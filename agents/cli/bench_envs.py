@@ -10,7 +10,9 @@ at episode ends. The point-mass vector environment (``gym.make_vec`` with its
 short blocks of the task and of Reacher-v5 (``--rounds`` of each within ``--seconds``), so that
 other load on the machine slows both alike; the ratio is the median of the per-round ratios.
 ``--json`` writes ``{"rows": [{"env", "copies",
-"steps_per_second", "ratio_to_reacher", ...}]}`` atomically.
+"steps_per_second", "ratio_to_reacher", ...}]}`` atomically and prints its absolute path. A bad
+option (``--seconds`` not in (0, 3600], ``--rounds`` below 1, a ``--json`` that is a folder or
+cannot be written) exits with status 2 before any measurement.
 """
 
 from __future__ import annotations
@@ -24,11 +26,14 @@ import gymnasium as gym
 import numpy as np
 
 import envs
+from agents import cli as _cli
 from agents.io import atomic_write_json
 
 REFERENCE = "Reacher-v5"
 VECTOR_ID = "MinJerk/PointReach2D-v0"
 VECTOR_COPIES = (1, 64, 1024, 4096)
+#: The longest ``--seconds`` accepted (an hour per measurement).
+MAX_SECONDS = 3600.0
 
 
 class SingleRunner:
@@ -104,17 +109,28 @@ def physics_steps_per_control_step(env_id: str) -> int | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = _cli.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--json", type=Path, help="write the table as JSON to this file")
-    parser.add_argument("--seconds", type=float, default=3.0, help="time per measurement (s)")
-    parser.add_argument("--rounds", type=int, default=6, help="alternating blocks per measurement")
+    parser.add_argument(
+        "--seconds",
+        type=_cli.positive_float,
+        default=3.0,
+        help=f"time per measurement, in (0, {MAX_SECONDS:g}] s (default 3)",
+    )
+    parser.add_argument(
+        "--rounds",
+        type=_cli.positive_int,
+        default=6,
+        help="alternating blocks per measurement (>= 1, default 6)",
+    )
     args = parser.parse_args(argv)
-    if not args.seconds > 0:
-        parser.error("--seconds must be > 0")
-    if args.rounds < 1:
-        parser.error("--rounds must be >= 1")
+    if args.seconds > MAX_SECONDS:
+        parser.error(
+            f"argument --seconds: must be a number in (0, {MAX_SECONDS:g}], got {args.seconds:g}"
+        )
+    _cli.check_output_file(parser, "--json", args.json)
 
     reference = SingleRunner(REFERENCE)
     reference.run(0.2)  # warm up
@@ -162,8 +178,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{row['ratio_to_reacher']:>10.2f} {physics if physics is not None else '-':>12}"
         )
     if args.json:
-        atomic_write_json(args.json, {"rows": rows, "seconds_per_measurement": args.seconds})
-        print(f"wrote {args.json}")
+        data = {"rows": rows, "seconds_per_measurement": args.seconds}
+        print(f"wrote {atomic_write_json(args.json, data).resolve()}")
     return 0
 
 

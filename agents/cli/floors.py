@@ -8,7 +8,9 @@ held-out episodes of the bars, seed 1000000): target jumps, the ``jerk_ratio`` o
 causal optimum that lands at rest (the point-mass ``optimal`` under the task's jump
 statistics); pushes, 1 + the push's own jerk over its first control step / J*, a bound on
 every agent's expected ``jerk_ratio`` over the push's two signs. Median, mean and the share of
-episodes above 1.5 (the arm's jerk bar). ``--json`` writes ``{"rows": [...]}`` atomically.
+episodes above 1.5 (the arm's jerk bar). ``--json`` writes ``{"rows": [...]}`` atomically and
+prints its absolute path. A bad option (``--episodes 0``, a negative ``--seed``, a ``--json``
+that is a folder or cannot be written) exits with status 2 before any work.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import envs  # noqa: F401
-from agents.cli import nonnegative_int, positive_int
+from agents import cli as _cli
 from agents.floors import jump_floor, push_onset_floor
 from agents.io import atomic_write_json
 from agents.training import BENCHMARK_SEED
@@ -35,13 +37,21 @@ BAR = 1.5
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = _cli.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--episodes", type=positive_int, default=100, help="episodes per task")
-    parser.add_argument("--seed", type=nonnegative_int, default=BENCHMARK_SEED, help="seed")
+    parser.add_argument(
+        "--episodes", type=_cli.positive_int, default=100, help="episodes per task (>= 1)"
+    )
+    parser.add_argument(
+        "--seed",
+        type=_cli.seed,
+        default=BENCHMARK_SEED,
+        help=f"seed of the first episode, in [0, {_cli.MAX_SEED}] (default {BENCHMARK_SEED})",
+    )
     parser.add_argument("--json", type=Path, help="write the table as JSON to this file")
     args = parser.parse_args(argv)
+    _cli.check_output_file(parser, "--json", args.json)
     rows = []
     print(f"{'task':38s} {'floor':31s} {'median':>7s} {'mean':>7s} {'> 1.5':>6s}")
     for env_id, kind, floor in TASKS:
@@ -61,8 +71,7 @@ def main(argv: list[str] | None = None) -> int:
             f" {100 * row['above_bar']:5.0f}%"
         )
     if args.json:
-        atomic_write_json(args.json, {"rows": rows})
-        print(f"wrote {args.json}")
+        print(f"wrote {atomic_write_json(args.json, {'rows': rows}).resolve()}")
     return 0
 
 

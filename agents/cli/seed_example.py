@@ -4,7 +4,8 @@
     minjerk-seed-example                                    (the same, installed)
 
 Prints the quintic's coefficients (x in cm, t in s), the peak speed, the jerk cost J* and the
-smallest cost a controller that holds its jerk over 10 ms steps can reach.
+smallest cost a controller that holds its jerk over 10 ms steps can reach. It takes no option
+(any argument exits with status 2) and writes no file.
 """
 
 from __future__ import annotations
@@ -14,11 +15,12 @@ import sys
 
 import numpy as np
 
+from agents import cli as _cli
 from envs.analytic import discrete_min_jerk_cost, min_jerk, min_jerk_cost, quintic_to_rest
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = _cli.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.parse_args(argv)
