@@ -451,3 +451,17 @@ def test_a_config_without_its_task_is_refused(tmp_path):
     (folder / "config.yml").write_text("seed: 0\n")
     with pytest.raises(ValueError, match=r"corrupt PPO config .*env_id"):
         check_model_folder(folder)
+
+
+def test_a_new_run_stopped_during_set_up_leaves_no_folder(tmp_path, capsys, monkeypatch):
+    """Ctrl-C (or SIGTERM) before training starts: status 130, the new folder removed."""
+
+    def stopped(self, resume_from=None):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(training.TrainingRun, "build", stopped)
+    hyperparams = _hyperparams_file(tmp_path, BLOCK)
+    argv = ["--env", ENV, "--hyperparams", hyperparams, "--out", str(tmp_path / "run")]
+    code, _, err = run_main(train_cli.main, [*argv, "--no-progress"], capsys)
+    assert code == 130 and "removed" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["hp.yml"]
