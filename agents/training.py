@@ -60,17 +60,23 @@ import numpy as np
 import yaml
 
 #: Where the shipped files are read and outputs written. In a checkout (an editable install
-#: included), the repository root ``agents/..`` holds ``hyperparams/`` and ``models/``, and
-#: ``runs/`` (and the benchmark's ``results/``) go there. An installed wheel carries
-#: ``hyperparams/`` and ``models/`` as package data under ``agents/_data/`` and writes
-#: ``runs/`` and ``results/`` in the current folder.
+#: included), the repository root ``agents/..`` holds ``hyperparams/`` and ``models/``, and the
+#: benchmark's ``results/`` go there. An installed wheel carries ``hyperparams/`` and
+#: ``models/`` as package data under ``agents/_data/`` and writes ``results/`` in the current
+#: folder. Training runs go to ``runs/`` in the current folder (``runs_dir``), so a relative
+#: ``--model runs/...`` names the run just written.
 ROOT = Path(__file__).resolve().parent.parent
 INSTALLED = (Path(__file__).resolve().parent / "_data").is_dir()
 DATA_ROOT = Path(__file__).resolve().parent / "_data" if INSTALLED else ROOT
 OUTPUT_ROOT = Path() if INSTALLED else ROOT
 HYPERPARAMS_PATH = DATA_ROOT / "hyperparams" / "ppo.yml"
 MODELS_DIR = DATA_ROOT / "models"
-RUNS_DIR = OUTPUT_ROOT / "runs"
+
+
+def runs_dir() -> Path:
+    """The default parent of run folders: ``runs/`` in the current folder."""
+    return Path.cwd() / "runs"
+
 
 #: Seed of the periodic evaluation during training (its episodes are fixed across evaluations).
 TRAINING_EVAL_SEED = 10_000
@@ -1818,7 +1824,7 @@ def prepare_run(
             timesteps = _steps("n_timesteps", hyperparams["n_timesteps"])
     except ValueError as error:
         raise ValueError(f"{option} {preset} ({path}): {error}") from None
-    folder = Path(out) if out is not None else RUNS_DIR / f"{env_name(preset)}__seed{seed}"
+    folder = Path(out) if out is not None else runs_dir() / f"{env_name(preset)}__seed{seed}"
     folder = folder.absolute()
     replace = False
     if folder.exists():

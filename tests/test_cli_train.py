@@ -304,7 +304,7 @@ def test_a_second_run_into_the_same_folder_is_refused(finished_run, tiny_files, 
 
 @pytest.mark.slow
 def test_the_default_run_folder_is_not_overwritten(tiny_files, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(training, "RUNS_DIR", tmp_path / "runs")
+    monkeypatch.chdir(tmp_path)  # runs/ is in the current folder
     argv = ["--env", ENV, "--hyperparams", str(tiny_files["hyperparams"]), *QUIET]
     code, out, err = run_main(
         train_cli.main, [*argv, "--timesteps", "128", "--no-evaluate"], capsys

@@ -35,7 +35,7 @@ def test_a_checkout_reads_and_writes_at_the_repository_root():
     assert training.DATA_ROOT == training.OUTPUT_ROOT == ROOT
     assert training.MODELS_DIR == ROOT / "models"
     assert training.HYPERPARAMS_PATH == ROOT / "hyperparams" / "ppo.yml"
-    assert training.RUNS_DIR == ROOT / "runs"
+    assert training.runs_dir() == Path.cwd() / "runs"
     assert (training.MODELS_DIR / "PointReach1D-v0" / "model.zip").is_file()
 
 
@@ -200,7 +200,7 @@ def test_the_installed_wheel_evaluates_every_agent_from_another_folder(installed
         out = {"envs": envs.__file__, "agents": agents.__file__,
                "installed": training.INSTALLED, "models": str(training.MODELS_DIR),
                "hyperparams": training.HYPERPARAMS_PATH.is_file(),
-               "presets": len(training.presets()), "runs": str(training.RUNS_DIR)}
+               "presets": len(training.presets()), "runs": str(training.runs_dir())}
         policy = agents.make("ppo", gym.make("MinJerk/PointReach1D-v0"))
         out["ppo"] = evaluate(policy, "MinJerk/PointReach1D-v0", 1, 0).summary["success"]["mean"]
         for env_id in ("MinJerk/PointReach2D-v0", "MinJerk/ArmReach-v0"):
@@ -218,7 +218,7 @@ def test_the_installed_wheel_evaluates_every_agent_from_another_folder(installed
     assert out["installed"] is True
     assert Path(out["models"]) == installed / "agents" / "_data" / "models"
     assert out["hyperparams"] and out["presets"] > 0
-    assert out["runs"] == "runs"  # relative: the current folder
+    assert Path(out["runs"]) == tmp_path / "runs"  # the current folder
     assert out["ppo"] == 1.0
     for env_id in ("MinJerk/PointReach2D-v0", "MinJerk/ArmReach-v0"):
         assert f"{env_id} ppo" in out and f"{env_id} feedback" in out

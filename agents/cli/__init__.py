@@ -5,12 +5,12 @@
     minjerk-train         agents.cli.train          PPO training from hyperparams/ppo.yml
     minjerk-floors        agents.cli.floors         the variants' jerk floors
     minjerk-bench-envs    agents.cli.bench_envs     steps per second beside Reacher-v5
-    minjerk-seed-example  agents.cli.seed_example   the seed text's minimum-jerk example
+    minjerk-seed-example  agents.cli.seed_example   Hogan's minimum-jerk example (the source text)
 
-In a checkout ``python scripts/<name>.py`` runs the same ``main``. Outputs with a default
-place (the benchmark's ``results/``, training's ``runs/``) go under
-``agents.training.OUTPUT_ROOT``: the repository root in a checkout, the current folder in an
-installed copy. Importing this package sets ``MUJOCO_GL`` to ``egl`` unless it is set.
+In a checkout ``python scripts/<name>.py`` runs the same ``main``. The benchmark's default
+``results/`` is under ``agents.training.OUTPUT_ROOT`` (the repository root in a checkout, the
+current folder in an installed copy); training's default ``runs/`` is in the current folder.
+Importing this package sets ``MUJOCO_GL`` to ``egl`` unless it is set.
 
 A command checks its whole command line before it writes a file or starts work. A bad value
 exits with status 2 and one line on stderr that names the option and what it accepts, e.g.
