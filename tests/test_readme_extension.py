@@ -15,18 +15,19 @@ ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 
 
-def _section() -> tuple[str, list[str]]:
+def _section() -> tuple[str, str, list[str]]:
     text = (ROOT / "README.md").read_text()
     section = text.split("<!-- extension:start -->")[1].split("<!-- extension:end -->")[0]
     python = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    yaml = re.search(r"```yaml\n(.*?)```", section, re.S).group(1)
     bash = re.search(r"```bash\n(.*?)```", section, re.S).group(1)
     commands = bash.replace("\\\n", " ").strip().splitlines()
-    return python, [command.split("#")[0].strip() for command in commands]
+    return python, yaml, [command.split("#")[0].strip() for command in commands]
 
 
 def test_the_section_is_what_the_test_reads():
-    python, commands = _section()
-    assert python.startswith("# my_tasks.py")
+    python, yaml, commands = _section()
+    assert python.startswith("# my_tasks.py") and yaml.startswith("# my_ppo.yml")
     assert [c.split()[0] for c in commands] == [
         "minjerk-evaluate",
         "minjerk-benchmark",
@@ -38,8 +39,9 @@ def test_the_section_is_what_the_test_reads():
 @pytest.mark.slow
 @pytest.mark.skipif(not (BIN / "minjerk-evaluate").exists(), reason="console scripts not installed")
 def test_the_extension_section_runs_verbatim_outside_the_checkout(tmp_path):
-    python, commands = _section()
+    python, yaml, commands = _section()
     (tmp_path / "my_tasks.py").write_text(python)
+    (tmp_path / "my_ppo.yml").write_text(yaml)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["PATH"] = f"{BIN}{os.pathsep}{env.get('PATH', '')}"
     env.setdefault("MUJOCO_GL", "egl")
