@@ -14,6 +14,7 @@ Tasks without a native vector env (the arm) run in :class:`InfoDummyVecEnv`, SB3
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from functools import partial
 from typing import Any
 
 import gymnasium as gym
@@ -22,6 +23,8 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env import DummyVecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
+from envs.reaching import LazyDict
+
 
 class _CopyRow(Mapping):
     """Copy ``i``'s read-only view of a mapping of per-copy arrays, read on access.
@@ -29,8 +32,8 @@ class _CopyRow(Mapping):
     ``keys`` limits the view to those keys (default: every key of ``arrays``); ``scalar`` turns
     an element into a Python scalar. Used for a step's reward terms (SB3 reads only
     ``episode``/``is_success`` of a running copy's info, so a dict of every term for every
-    copy at every step, a third of the adapter's time, is not built) and for the batch's lazy
-    episode metrics (floats). ``dict(row)`` gives the plain dict.
+    copy at every step, a third of the adapter's time, is not built) and for a copy's row of
+    the batch's episode metrics (floats). ``dict(row)`` gives the plain dict.
     """
 
     __slots__ = ("_arrays", "_keys", "_i", "_scalar")
@@ -64,9 +67,9 @@ class SB3VecEnv(VecEnv):
 
     ``infos[i]`` holds the step's reward terms of copy i (a read-only mapping whose values
     are read from the step's arrays on access); at an episode end it is a dict with also
-    ``terminal_observation``, ``TimeLimit.truncated``, ``metrics`` (the episode metrics,
-    evaluated when read) and ``episode`` (``r``: return, ``l``: length), as SB3's Monitor
-    would write it, so ``ep_rew_mean`` is logged without a VecMonitor.
+    ``terminal_observation``, ``TimeLimit.truncated``, ``metrics`` (the episode metrics, a
+    dict of floats evaluated when read) and ``episode`` (``r``: return, ``l``: length), as
+    SB3's Monitor would write it, so ``ep_rew_mean`` is logged without a VecMonitor.
     """
 
     def __init__(self, vector_env: Any):
@@ -114,8 +117,10 @@ class SB3VecEnv(VecEnv):
             info = out[i] = dict(out[i])
             info["terminal_observation"] = infos["final_obs"][i]
             info["TimeLimit.truncated"] = bool(truncations[i] and not terminations[i])
-            if "metrics" in infos:
-                info["metrics"] = _CopyRow(infos["metrics"], int(i))
+            if "metrics" in infos:  # per-copy arrays, each with its mask "_<key>"
+                metrics = infos["metrics"]
+                keys = [key for key in metrics if not key.startswith("_")]
+                info["metrics"] = LazyDict(keys, partial(dict, _CopyRow(metrics, int(i), keys)))
             info["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i])}
             self._returns[i] = 0.0
             self._lengths[i] = 0
@@ -172,9 +177,10 @@ class InfoDummyVecEnv(DummyVecEnv):
 
     ``DummyVecEnv.step_wait`` deep-copies the list of infos at every step, because an env may
     hand out the same dict twice. The suite's envs build a new info dict at every step, and
-    their episode records (``info["trajectory"]``, ``info["metrics"]``) are new, read-only
-    objects at every episode end, so the deep copy (about a tenth of an arm training's wall
-    time, mostly the recorded rows of every finished episode) protects nothing. An env added to
+    their episode records (``info["trajectory"]``, ``info["metrics"]``) are new dicts at
+    every episode end, computed when first read, so the deep copy (about a tenth of an arm
+    training's wall time, mostly the recorded rows of every finished episode, and it would
+    compute every episode's metrics) protects nothing. An env added to
     the suite that reuses a nested object of its info across steps would need SB3's class.
     Each dict is still copied, so a caller that edits a returned info does not edit the buffer.
     Everything else, the auto-reset and ``terminal_observation`` included, is ``DummyVecEnv``'s.

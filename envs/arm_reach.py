@@ -19,21 +19,22 @@ import math
 import os
 import sys
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache, partial
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 
 from envs import _checks
 from envs import arm_model as am
 from envs.analytic import peak_to_mean_speed_ratio
-from envs.metrics import movement_metrics
+from envs.metrics import metric_keys, movement_metrics
 from envs.reaching import (
     SPEED_TOLERANCE,
-    LazyMapping,
+    LazyDict,
     RewardWeights,
     cost_normaliser,
     draw_uniforms,
@@ -60,7 +61,7 @@ POSITION_TOLERANCE = 0.005
 AMPLITUDE_SCALE = 0.10
 #: The shortest reach (m) that ``reset(options=...)`` accepts (it bounds the observation).
 MIN_AMPLITUDE = 0.01
-#: The most control steps of an episode (movement plus hold; the registered limit).
+#: The most control steps an episode may have (movement plus hold).
 MAX_STEPS = 1000
 #: Peak force (N) of the perturbation pulse on the hand.
 PERTURBATION_FORCE = 4.0
@@ -444,6 +445,16 @@ def decode_observation(config: ArmReachConfig, observation) -> ArmObservation:
 # --------------------------------------------------------------------------------------------
 
 
+def episode_metric_keys(config: ArmReachConfig) -> tuple[str, ...]:
+    """The keys of ``info["metrics"]`` for ``config``."""
+    keys = metric_keys(3) + ("clipped_actions", "unstable")
+    if config.target_jump:
+        keys += ("jump_time",)
+    if config.perturbation:
+        keys += ("perturbation_time",)
+    return keys
+
+
 def _episode_metrics(
     config: ArmReachConfig,
     trajectory: Mapping,
@@ -473,11 +484,23 @@ def _episode_metrics(
     return out
 
 
-def _trajectory_arrays(rows: list[tuple[float, ...]], control_step: float) -> dict[str, np.ndarray]:
-    """The recorded hand states (one row per control step) as the suite's trajectory arrays."""
-    table = np.array(rows)
+#: The keys of ``info["trajectory"]``.
+TRAJECTORY_KEYS = ("t", "pos", "vel", "acc", "jerk", "target")
+
+
+def _trajectory_arrays(
+    rows: list[tuple[float, ...]], control_step: float, length: int
+) -> dict[str, np.ndarray]:
+    """The recorded hand states (one row per control step) as the suite's trajectory arrays.
+
+    ``length`` rows each; the rows after the last recorded one are NaN.
+    """
+    table = np.full((length, 10), np.nan)
+    table[: len(rows)] = rows
+    t = np.arange(length) * control_step
+    t[len(rows) :] = np.nan
     return {
-        "t": np.arange(len(table)) * control_step,
+        "t": t,
         "pos": table[:, 0:2],
         "vel": table[:, 2:4],
         "acc": table[:, 4:6],
@@ -486,16 +509,24 @@ def _trajectory_arrays(rows: list[tuple[float, ...]], control_step: float) -> di
     }
 
 
-class EpisodeMetrics(LazyMapping):
-    """``info["metrics"]`` of one episode: a read-only dict of floats computed when first read.
+class EpisodeMetrics(LazyDict):
+    """``info["metrics"]`` of one episode: a dict of Python floats computed when first read.
 
-    The smoothness metrics cost about as much as an episode of steps, so training loops that
-    never read them do not pay for them. Holds arrays and the configuration only (it pickles).
+    A :class:`envs.reaching.LazyDict`: the smoothness metrics cost about a quarter of an
+    episode of steps, so training loops that never read them do not pay for them.
     """
 
+    __slots__ = ()
 
-class EpisodeTrajectory(LazyMapping):
-    """``info["trajectory"]`` of one episode: arrays (``t``, ``pos``, ...) built when first read."""
+
+class EpisodeTrajectory(LazyDict):
+    """``info["trajectory"]`` of one episode: a dict of arrays built when first read.
+
+    ``max_steps + 1`` rows for every episode of an environment (NaN after the episode's last
+    sample), so that Gymnasium's vector environments can stack the episodes of their copies.
+    """
+
+    __slots__ = ()
 
 
 # --------------------------------------------------------------------------------------------
@@ -566,9 +597,11 @@ class ArmReachEnv(gym.Env):
     steps: ``jerk_cost``, ``jerk_ratio``, ``endpoint_error``, ``terminal_speed``, ``success``,
     ``movement_time``, ``peak_speed``, ``peak_speed_ratio``, ``max_path_deviation``, ``ldlj``,
     ``sparc``, ``amplitude``, ``duration``, ``return``, plus ``clipped_actions``, ``unstable``
-    and, in the variants, ``jump_time`` or ``perturbation_time`` (s)), computed when first
-    read, and ``info["trajectory"]`` (``t``, ``pos``, ``vel``, ``acc``, ``jerk``: the mean jerk
-    over each control step, ``target``; hand, per control step). ``success`` means an
+    and, in the variants, ``jump_time`` or ``perturbation_time`` (s)), a dict of Python floats
+    (JSON-serialisable), and ``info["trajectory"]``, a dict of arrays (``t``, ``pos``, ``vel``,
+    ``acc``, ``jerk``: the mean jerk over each control step, ``target``; hand, per control
+    step; ``max_steps + 1`` rows, NaN after the episode's end); both are computed when first
+    read (:class:`envs.reaching.LazyDict`). ``success`` means an
     endpoint error <= ``position_tolerance`` (5 mm) and a terminal speed <= 5% of 1.875 A/D.
 
     ## Starting State
@@ -592,8 +625,10 @@ class ArmReachEnv(gym.Env):
     ``JOINT_MARGIN`` (1 rad) past its range, a joint is faster than ``JOINT_SPEED_LIMIT``
     (100 rad/s) or the hand accelerates faster than ``HAND_ACCELERATION_LIMIT`` (5000 m/s^2).
     That step's observation is clipped to the bounds (NaN read as 0), its jerk term counts
-    only a finite cost, and its terminal term scores the clipped observation. The registered
-    ``max_episode_steps`` (1000) never cuts an episode short.
+    only a finite cost, and its terminal term scores the clipped observation.
+    ``max_episode_steps`` is the longest episode (longest duration plus hold: 50 steps for the
+    registered tasks); the env's ``spec`` (set by ``gym.make``) carries it, and no time limit
+    cuts an episode short.
 
     ## Arguments
     - ``control_step=0.01``: the control step (s), a whole number of physics steps.
@@ -622,11 +657,19 @@ class ArmReachEnv(gym.Env):
       viewer; needs a display). The frame shows the arm, the target and the hand's path so far.
     - ``width=640``, ``height=480``: frame size (pixels) of ``rgb_array``, at most 640 x 480.
 
+    ## Copies
+    The environment pickles, deep-copies and cloudpickles (``gym.make``'s wrappers included).
+    A copy is rebuilt from the constructor's arguments (a fresh ``MjModel`` and ``MjData``),
+    then given the original's MuJoCo integration state and episode state (the draws, the
+    target, the recorded trajectory, the random generator), so it continues the episode
+    exactly. The renderer and viewer are not copied (the copy opens its own).
+
     ## Version History
     - v0: initial version.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
+    _spec: EnvSpec | None = None
 
     def __init__(
         self,
@@ -654,6 +697,8 @@ class ArmReachEnv(gym.Env):
         width: int = 640,
         height: int = 480,
     ):
+        # The constructor's arguments, as given: what a copy is rebuilt from.
+        self._init_kwargs = {key: value for key, value in locals().items() if key != "self"}
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
@@ -741,9 +786,82 @@ class ArmReachEnv(gym.Env):
             cfg.steps_for(cfg.duration_range[0]),
             cfg.steps_for(cfg.duration_range[1]),
         )
+        self._trajectory_rows = cfg.max_steps + 1
         self._renderer = None
         self._viewer = None
         self._needs_reset = True
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Control steps of the longest episode (movement plus hold): the horizon."""
+        return self.config.max_steps
+
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The ``EnvSpec`` that ``gym.make`` set, with ``max_episode_steps`` the horizon.
+
+        ``gym.make`` sets a spec without ``max_episode_steps`` and puts a ``TimeLimit`` above
+        the env only when given ``max_episode_steps`` (whose spec then reports that limit).
+        """
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        if value is not None and value.max_episode_steps is None:
+            value = replace(value, max_episode_steps=self.max_episode_steps)
+        self._spec = value
+
+    # ---- copies ------------------------------------------------------------------------------
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Everything but MuJoCo's objects and the views into them, plus MjData's state.
+
+        The state is MuJoCo's integration state (``mj_getState`` with ``mjSTATE_INTEGRATION``
+        and ``mjSTATE_HISTORY``: time, qpos, qvel, act, ctrl, the solver's warm start, applied
+        forces, mocap poses, and the sensor history where MuJoCo has one). The renderer and
+        viewer are not copied.
+        """
+        state = {
+            key: value for key, value in self.__dict__.items() if key not in _MUJOCO_ATTRIBUTES
+        }
+        state["_mujoco_state"] = self._get_mujoco_state()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Rebuild the env from its constructor arguments, then load the episode's state.
+
+        The copy continues the episode exactly: its next steps give the same observations,
+        rewards and infos, bit for bit, as the original's (tested).
+        """
+        state = dict(state)
+        mujoco_state = state.pop("_mujoco_state")
+        self.__init__(**state["_init_kwargs"])
+        self.__dict__.update(state)
+        self._set_mujoco_state(mujoco_state)
+
+    def _state_spec(self) -> int:
+        mujoco = self._mujoco
+        spec = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+        return spec | int(getattr(mujoco.mjtState, "mjSTATE_HISTORY", 0))
+
+    def _get_mujoco_state(self) -> np.ndarray:
+        spec = self._state_spec()
+        values = np.empty(self._mujoco.mj_stateSize(self.model, spec))
+        self._mujoco.mj_getState(self.model, self.data, values, spec)
+        return values
+
+    def _set_mujoco_state(self, values: np.ndarray) -> None:
+        """Load ``values`` (of :meth:`_get_mujoco_state`) and recompute the forward dynamics.
+
+        ``mj_forward`` of the loaded state (with the constraint solver as the original had it)
+        gives the sensors, accelerations and activation rates that the original's last step
+        ended with; it leaves the sensor history as loaded.
+        """
+        mujoco, model, data = self._mujoco, self.model, self.data
+        if not self._constraints_on:
+            model.opt.disableflags |= self._constraint_bit
+        mujoco.mj_setState(model, data, values, self._state_spec())
+        mujoco.mj_forward(model, data)
 
     def _compile_model(self, mujoco) -> mujoco.MjModel:
         """The XML with hand sensors, at ``physics_step``, collision detection off.
@@ -1012,7 +1130,13 @@ class ArmReachEnv(gym.Env):
         if terminated or not stable:
             self._needs_reset = True
             trajectory = EpisodeTrajectory(
-                partial(_trajectory_arrays, self._trajectory, self._control_step)
+                TRAJECTORY_KEYS,
+                partial(
+                    _trajectory_arrays,
+                    self._trajectory,
+                    self._control_step,
+                    self._trajectory_rows,
+                ),
             )
             info["trajectory"] = trajectory
             info["metrics"] = self._metrics(trajectory, stable)
@@ -1277,7 +1401,7 @@ class ArmReachEnv(gym.Env):
 
     def _trajectory_arrays(self) -> dict[str, np.ndarray]:
         """The current episode's trajectory so far (as ``info["trajectory"]`` at its end)."""
-        return _trajectory_arrays(self._trajectory, self._control_step)
+        return _trajectory_arrays(self._trajectory, self._control_step, len(self._trajectory))
 
     def _metrics(self, trajectory: Mapping, stable: bool) -> EpisodeMetrics:
         extra = {"clipped_actions": float(self._clipped), "unstable": float(not stable)}
@@ -1286,6 +1410,7 @@ class ArmReachEnv(gym.Env):
         if self.config.perturbation:
             extra["perturbation_time"] = self._pulse_step * self._control_step
         return EpisodeMetrics(
+            episode_metric_keys(self.config),
             partial(
                 _episode_metrics,
                 self.config,
@@ -1384,5 +1509,28 @@ _PEAK_SPEED_RATIO = peak_to_mean_speed_ratio(3)
 _JERK_TERM = reward_term_names(3)[0]
 _ZERO3 = np.zeros(3)
 _EYE9 = np.eye(3).ravel()
+#: What ``__init__`` builds from MuJoCo: not copied with the env, rebuilt in a copy.
+_MUJOCO_ATTRIBUTES = frozenset(
+    {
+        "_mujoco",
+        "model",
+        "data",
+        "_mj_step",
+        "_mj_forward",
+        "_rk4",
+        "_qpos",
+        "_qvel",
+        "_act",
+        "_ctrl",
+        "_sensors",
+        "_hand_acceleration",
+        "_force",
+        "_mocap",
+        "_act_dot",
+        "_history",
+        "_renderer",
+        "_viewer",
+    }
+)
 _GREY = np.array([0.5, 0.5, 0.5, 0.8], dtype=np.float32)
 _BLUE = np.array([0.1, 0.3, 0.9, 1.0], dtype=np.float32)

@@ -8,21 +8,24 @@ The single environment :class:`PointReachEnv` and the vector environment
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from functools import partial
+import os
+import sys
+from dataclasses import dataclass, field, replace
+from functools import lru_cache, partial
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 
 from envs import _checks
 from envs.analytic import chain_integrator, derivative_name, min_derivative_shape
-from envs.metrics import movement_metrics
+from envs.metrics import metric_keys, movement_metrics
 from envs.reaching import (
     POSITION_TOLERANCE,
     SPEED_TOLERANCE,
-    LazyMapping,
+    LazyDict,
     RewardWeights,
     cost_normaliser,
     draw_uniforms,
@@ -40,7 +43,7 @@ START_RANGE = (-0.10, 0.10)
 DURATION = 0.5
 #: Default control step (s): the action is held constant over it.
 CONTROL_STEP = 0.01
-#: The most control steps an episode may have (the registered ``max_episode_steps``).
+#: The most control steps an episode may have (the longest ``duration_range`` allowed).
 MAX_STEPS = 1000
 #: Mass (kg) of the point that a perturbation force pushes.
 POINT_MASS = 1.0
@@ -140,6 +143,11 @@ class PointReachConfig:
         return steps
 
     @property
+    def max_steps(self) -> int:
+        """Control steps of the longest episode (``duration_range`` max): the horizon."""
+        return self.steps_for(self.duration_range[1])
+
+    @property
     def pulse_profile(self) -> np.ndarray:
         """Jerk (m/s^3) that the trapezoidal force pulse adds at each step (unit direction)."""
         ramp = round(self.perturbation_ramp / self.control_step)
@@ -215,31 +223,58 @@ def episode_metrics(
     return result
 
 
+def episode_metric_keys(config: PointReachConfig) -> tuple[str, ...]:
+    """The keys of :func:`episode_metrics` (and of ``info["metrics"]``) for ``config``."""
+    keys = metric_keys(config.cost_order) + ("clipped_actions",)
+    if config.target_jump:
+        keys += ("jump_time",)
+    if config.perturbation:
+        keys += ("perturbation_time",)
+    return keys
+
+
 def _metrics_values(arguments, scatter: tuple[np.ndarray, int] | None) -> dict[str, Any]:
-    """Evaluate :func:`episode_metrics`: floats for one episode, or arrays scattered to copies."""
+    """Evaluate :func:`episode_metrics`: floats for one episode, or arrays scattered to copies.
+
+    Scattered, each key ``k`` is followed by its mask ``_k`` (True at the copies whose episode
+    ended), as Gymnasium's vector environments merge the infos of their copies.
+    """
     values = episode_metrics(*(arguments() if callable(arguments) else arguments))
     if scatter is None:
         return {key: value[0].item() for key, value in values.items()}
     index, size = scatter
+    mask = np.zeros(size, dtype=bool)
+    mask[index] = True
     out = {}
     for key, value in values.items():
         full = np.zeros(size)
         full[index] = value
         out[key] = full
+        out[f"_{key}"] = mask.copy()
     return out
 
 
-class EpisodeMetrics(LazyMapping):
-    """``info["metrics"]``, computed from the recorded episode(s) when first read.
+class EpisodeMetrics(LazyDict):
+    """``info["metrics"]``: a dict (:class:`envs.reaching.LazyDict`) computed when first read.
 
-    A read-only dict: of floats for one episode (``scatter=None``), or of arrays of length
-    ``scatter[1]`` holding the episodes at positions ``scatter[0]`` (zeros elsewhere) in a
-    vector environment. ``arguments`` are those of :func:`episode_metrics`, or a function that
-    returns them. Holds only arrays and the configuration (it pickles).
+    Of Python floats for one episode (``scatter=None``, JSON-serialisable), or of arrays of
+    length ``scatter[1]`` holding the episodes at positions ``scatter[0]`` (zeros elsewhere),
+    each with its mask ``_<key>``, in a vector environment. ``arguments`` are those of
+    :func:`episode_metrics`, or a function that returns them.
     """
 
-    def __init__(self, arguments, scatter: tuple[np.ndarray, int] | None = None):
-        super().__init__(partial(_metrics_values, arguments, scatter))
+    __slots__ = ()
+
+    def __init__(
+        self,
+        config: PointReachConfig,
+        arguments,
+        scatter: tuple[np.ndarray, int] | None = None,
+    ):
+        keys = episode_metric_keys(config)
+        if scatter is not None:
+            keys = tuple(name for key in keys for name in (key, f"_{key}"))
+        super().__init__(keys, partial(_metrics_values, arguments, scatter))
 
 
 def _single_episode_arguments(config, trajectory, target, summary) -> tuple:
@@ -260,16 +295,24 @@ def _single_episode_arguments(config, trajectory, target, summary) -> tuple:
     )
 
 
-def _trajectory_arrays(samples: list, step: float, order: int) -> dict[str, np.ndarray]:
-    """The recorded (state, input, target) samples as the suite's trajectory arrays."""
+#: The keys of ``info["trajectory"]``.
+TRAJECTORY_KEYS = ("t", "pos", "vel", "acc", "jerk", "input", "target")
+
+
+def _trajectory_arrays(samples: list, step: float, order: int, rows: int) -> dict[str, np.ndarray]:
+    """The recorded (state, input, target) samples as the suite's trajectory arrays.
+
+    ``rows`` rows each; the rows after the last sample are NaN.
+    """
+    count = len(samples)
     states = np.array([z for z, _, _ in samples]).transpose(0, 2, 1)  # (T, n, dim)
     nan_row = np.full(states.shape[2], np.nan)
     # The input (the n-th derivative) held over the step that starts at each sample.
     inputs = np.array([u for _, u, _ in samples[1:]] + [nan_row])
     derivatives = [states[:, k] for k in range(order)] + [inputs]  # orders 0..n
     missing = np.full_like(states[:, 0], np.nan)
-    return {
-        "t": np.arange(len(samples)) * step,
+    columns = {
+        "t": np.arange(count) * step,
         "pos": derivatives[0],
         "vel": derivatives[1],
         "acc": derivatives[2],
@@ -277,17 +320,31 @@ def _trajectory_arrays(samples: list, step: float, order: int) -> dict[str, np.n
         "input": inputs,
         "target": np.array([target for _, _, target in samples]),
     }
+    if rows == count:
+        return columns
+    out = {}
+    for key, values in columns.items():
+        padded = np.full((rows,) + values.shape[1:], np.nan)
+        padded[:count] = values
+        out[key] = padded
+    return out
 
 
-class EpisodeTrajectory(LazyMapping):
-    """``info["trajectory"]`` of one episode: arrays ``t`` (T,), ``pos``, ``vel``, ``acc``,
-    ``jerk``, ``input`` (the n-th derivative held over the step that starts at each sample;
-    NaN at the end) and ``target`` (T, dim), built from the recorded states when first read.
-    For cost order 3 ``jerk`` is the input; for order 2 it is NaN (the jerk of a piecewise
-    constant acceleration is a train of impulses)."""
+class EpisodeTrajectory(LazyDict):
+    """``info["trajectory"]`` of one episode: a dict of arrays built when first read.
 
-    def __init__(self, samples: list, step: float, order: int):
-        super().__init__(partial(_trajectory_arrays, samples, step, order))
+    ``t`` (T,), ``pos``, ``vel``, ``acc``, ``jerk``, ``input`` (the n-th derivative held over
+    the step that starts at each sample; NaN at the end) and ``target`` (T, dim), with
+    T = ``max_steps + 1`` rows for every episode of an environment (the rows after the
+    episode's last sample are NaN), so that Gymnasium's vector environments can stack the
+    episodes of their copies. For cost order 3 ``jerk`` is the input; for order 2 it is NaN
+    (the jerk of a piecewise constant acceleration is a train of impulses).
+    """
+
+    __slots__ = ()
+
+    def __init__(self, samples: list, step: float, order: int, rows: int):
+        super().__init__(TRAJECTORY_KEYS, partial(_trajectory_arrays, samples, step, order, rows))
 
 
 class PointReachBatch:
@@ -566,7 +623,7 @@ class PointReachBatch:
     # ---- episode summary ---------------------------------------------------------------------
 
     def metrics(self, index: np.ndarray) -> EpisodeMetrics:
-        """Lazy ``info["metrics"]`` of the episodes in copies ``index`` (at their last step).
+        """``info["metrics"]`` of the episodes in copies ``index`` (at their last step; lazy).
 
         The arrays are copied now, so later steps and resets do not change the result.
         """
@@ -590,7 +647,7 @@ class PointReachBatch:
             self.jump_step[index],
             self.pulse_step[index],
         )
-        return EpisodeMetrics(arguments, (np.asarray(index), self.copies))
+        return EpisodeMetrics(self.config, arguments, (np.asarray(index), self.copies))
 
 
 class PointReachEnv(gym.Env):
@@ -636,8 +693,10 @@ class PointReachEnv(gym.Env):
     (``jerk_cost``, ``jerk_ratio``, ``endpoint_error``, ``terminal_speed``, ``success``,
     ``movement_time``, ``peak_speed``, ``peak_speed_ratio``, ``max_path_deviation``, ``ldlj``,
     ``sparc``, ``amplitude``, ``duration``, ``return``, ``clipped_actions``; for other orders
-    ``snap_cost``/``snap_ratio`` etc.) and ``info["trajectory"]``. ``success`` means an
-    endpoint error <= 1% of A and a terminal speed <= 5% of 1.875 A/D.
+    ``snap_cost``/``snap_ratio`` etc.), a dict of Python floats (JSON-serialisable), and
+    ``info["trajectory"]``, a dict of arrays (:class:`EpisodeTrajectory`); both are computed
+    when first read (:class:`envs.reaching.LazyDict`). ``success`` means an endpoint error
+    <= 1% of A and a terminal speed <= 5% of 1.875 A/D.
 
     ## Starting State
     At rest at a start drawn uniformly in ``start_range`` per coordinate; the target lies at
@@ -649,8 +708,28 @@ class PointReachEnv(gym.Env):
 
     ## Episode End
     The episode terminates at t = D (``round(D / control_step)`` steps); the terminal term
-    scores the state there (there is no hold period). ``max_episode_steps`` (1000) truncates
-    only if a duration longer than 10 s were allowed, which the checks forbid.
+    scores the state there (there is no hold period). ``max_episode_steps`` is the longest
+    episode that ``duration_range`` allows (50 steps for the registered tasks); the env's
+    ``spec`` (set by ``gym.make``) carries it, and no time limit cuts an episode short.
+
+    ## Rendering
+    ``render_mode="rgb_array"``: ``render()`` returns a ``(height, width, 3)`` uint8 frame
+    drawn with numpy (about 0.05-0.1 ms a frame at 256 x 256): the straight start-target
+    line (grey), the start (small grey disc), the target (green; after a jump the pre-jump
+    target stays as a pale ring), the path of the hand so far (blue) and the hand (red), with
+    the push of a perturbation as a dark red line from the hand while it lasts. 1-D reaches
+    lie on a horizontal line, 2-D ones in the plane (y up), 3-D ones are projected
+    orthographically (azimuth 30 deg, elevation 20 deg). The view is fixed for the episode:
+    centred on the start, 2.5 amplitudes wide, so it shows every jumped target and gives away
+    none before its jump. ``render_mode="human"`` shows the frames in a matplotlib window at
+    every step and reset; it needs a display and an interactive matplotlib backend
+    (``RuntimeError`` otherwise). With ``render_mode=None`` nothing is drawn or recorded for
+    rendering.
+
+    ## Copies
+    The environment pickles, deep-copies and cloudpickles (``gym.make``'s wrappers included);
+    the copy continues the episode exactly (the same state, draws and rewards), and a render
+    window is not copied (the copy opens its own).
 
     ## Arguments
     - ``dim=2``: 1, 2 or 3 dimensions.
@@ -674,13 +753,16 @@ class PointReachEnv(gym.Env):
       holding ``perturbation_hold=0.03`` s and ramping down, starting at a step drawn in
       ``perturbation_window=(0.1, 0.5)`` (fractions of D); ``info["metrics"]["perturbation_time"]``
       (s) says when. The pulse's jerk counts in the cost. Needs cost_order 3.
-    - ``render_mode=None``: the point mass does not render.
+    - ``render_mode=None``: ``None``, ``"rgb_array"`` or ``"human"`` (see Rendering).
+    - ``width=256``, ``height=256``: frame size (pixels), 16..4096 each.
 
     ## Version History
     - v0: initial version.
     """
 
-    metadata = {"render_modes": [], "render_fps": 100}
+    #: ``render_fps`` is 1 / control_step (100 by default) on each instance.
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
+    _spec: EnvSpec | None = None
 
     def __init__(
         self,
@@ -704,12 +786,19 @@ class PointReachEnv(gym.Env):
         perturbation_ramp: float = 0.02,
         perturbation_hold: float = 0.03,
         render_mode: str | None = None,
+        width: int = 256,
+        height: int = 256,
     ):
-        if render_mode is not None:
+        # The constructor's arguments, as given: what a copy is rebuilt from.
+        self._init_kwargs = {key: value for key, value in locals().items() if key != "self"}
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
-                f"render_mode must be None (the point mass does not render), got {render_mode!r}"
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
             )
         self.render_mode = render_mode
+        self._width = _checks.integer("width", width, 16, 4096)
+        self._height = _checks.integer("height", height, 16, 4096)
         self.config = PointReachConfig(
             dim=dim,
             cost_order=cost_order,
@@ -753,10 +842,35 @@ class PointReachEnv(gym.Env):
         self._progress_weight = weights.progress_weight
         self._term_names = self._batch.term_names
         self._cost_key = f"{self._batch.cost_name}_cost"
+        self._trajectory_rows = self.config.max_steps + 1
+        fps = 1.0 / self._h
+        self.metadata = {**self.metadata, "render_fps": round(fps) if _whole(fps) else fps}
+        self._canvas: _Canvas | None = None
+        self._window = None
 
     @property
     def cost_order(self) -> int:
         return self.config.cost_order
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Control steps of the longest episode (``duration_range`` max): the horizon."""
+        return self.config.max_steps
+
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The ``EnvSpec`` that ``gym.make`` set, with ``max_episode_steps`` the horizon.
+
+        ``gym.make`` sets a spec without ``max_episode_steps`` and puts a ``TimeLimit`` above
+        the env only when given ``max_episode_steps`` (whose spec then reports that limit).
+        """
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        if value is not None and value.max_episode_steps is None:
+            value = replace(value, max_episode_steps=self.max_episode_steps)
+        self._spec = value
 
     @property
     def control_step(self) -> float:
@@ -845,11 +959,16 @@ class PointReachEnv(gym.Env):
         info["clipped_actions"] = clipped
         if done:
             self._needs_reset = True
-            trajectory = EpisodeTrajectory(self._trajectory, self._h, self._order)
-            info["trajectory"] = trajectory
-            info["metrics"] = EpisodeMetrics(
-                partial(_single_episode_arguments, self.config, trajectory, target, self._summary())
+            trajectory = EpisodeTrajectory(
+                self._trajectory, self._h, self._order, self._trajectory_rows
             )
+            info["trajectory"] = trajectory
+            arguments = partial(
+                _single_episode_arguments, self.config, trajectory, target, self._summary()
+            )
+            info["metrics"] = EpisodeMetrics(self.config, arguments)
+        if self.render_mode == "human":
+            self.render()
         return obs, reward, done, False, info
 
     def _summary(self) -> tuple:
@@ -889,6 +1008,8 @@ class PointReachEnv(gym.Env):
         self._clipped = 0
         self._potential = -1.0
         self._trajectory = [(self._z, [np.nan] * self._dim, self._target)]
+        if self.render_mode == "human":
+            self.render()
         return batch.observation()[0], self._reset_info()
 
     def _reset_info(self) -> dict[str, Any]:
@@ -900,3 +1021,255 @@ class PointReachEnv(gym.Env):
             "amplitude": float(batch.amplitude[0]),
         }
         return info
+
+    # ---- rendering -------------------------------------------------------------------------
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
+            )
+            return None
+        trajectory = getattr(self, "_trajectory", None)
+        if trajectory is None:  # before the first reset: an empty view
+            frame = np.full((self._height, self._width, 3), 255, dtype=np.uint8)
+        else:
+            canvas = self._canvas
+            if canvas is None or canvas.trajectory is not trajectory:
+                canvas = self._canvas = _Canvas(self, trajectory)
+            frame = canvas.frame(self)
+        if self.render_mode == "rgb_array":
+            return frame
+        self._show(frame)
+        return None
+
+    def _show(self, frame: np.ndarray) -> None:
+        if self._window is None:
+            self._window = _open_window(frame, self.metadata["render_fps"])
+        figure, image, pause = self._window
+        image.set_data(frame)
+        figure.canvas.draw_idle()
+        pause()
+
+    def close(self) -> None:
+        if self._window is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._window[0])
+            self._window = None
+        self._canvas = None
+
+    # ---- copies ------------------------------------------------------------------------------
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_window"] = None  # a render window stays with the original
+        state["_canvas"] = None  # rebuilt from the trajectory at the next render
+        return state
+
+
+def _whole(value: float) -> bool:
+    return abs(value - round(value)) <= 1e-9 * max(1.0, abs(value))
+
+
+# --------------------------------------------------------------------------------------------
+# Rendering: a small numpy rasteriser (discs, rings and polylines into uint8 frames)
+# --------------------------------------------------------------------------------------------
+
+_GREY = np.array([190, 190, 190], dtype=np.uint8)
+_DARK_GREY = np.array([110, 110, 110], dtype=np.uint8)
+_GREEN = np.array([40, 160, 60], dtype=np.uint8)
+_PALE_GREEN = np.array([160, 215, 170], dtype=np.uint8)
+_BLUE = np.array([40, 90, 210], dtype=np.uint8)
+_RED = np.array([215, 50, 40], dtype=np.uint8)
+_DARK_RED = np.array([120, 20, 20], dtype=np.uint8)
+#: Half-width of the view, in amplitudes of the reach.
+_VIEW = 1.25
+#: Orthographic projection of 3-D reaches: screen right and screen up (azimuth 30 deg,
+#: elevation 20 deg), orthonormal rows.
+_AZIMUTH, _ELEVATION = math.radians(30.0), math.radians(20.0)
+_PROJECTION = (
+    (-math.sin(_AZIMUTH), math.cos(_AZIMUTH), 0.0),
+    (
+        -math.sin(_ELEVATION) * math.cos(_AZIMUTH),
+        -math.sin(_ELEVATION) * math.sin(_AZIMUTH),
+        math.cos(_ELEVATION),
+    ),
+)
+#: Polylines of more samples than this are drawn with numpy, shorter ones in plain Python.
+_SHORT_POLYLINE = 64
+#: Pixel offsets (x, y) of the block that each sample of a polyline sets, by line width.
+_BLOCKS = {width: [(ox, oy) for oy in range(width) for ox in range(width)] for width in (1, 2)}
+
+
+class _Canvas:
+    """The frames of one episode: a background holding the lines and the path drawn so far.
+
+    Each frame adds the path's new segments to the background, copies it and stamps the
+    targets and the hand on the copy (discs precomputed as pixel offsets), so a frame costs
+    about the same at every step. Positions become pixels in plain Python (a few points a
+    frame: cheaper than numpy's per-call cost).
+    """
+
+    def __init__(self, env: PointReachEnv, trajectory: list):
+        self.trajectory = trajectory
+        self.height, self.width = height, width = env._height, env._width
+        self.dim = env._dim
+        self.start = [float(value) for value in env._start]
+        first_target = trajectory[0][2]
+        self.first_target = first_target
+        self.amplitude = math.dist(first_target, self.start)
+        self.scale = min(width, height) / (2 * _VIEW * self.amplitude)  # pixels per metre
+        self.cx, self.cy = (width - 1) / 2, (height - 1) / 2
+        size = min(width, height)
+        self.line_width = 2 if size >= 128 else 1
+        target_radius = max(3.0, 0.03 * size)
+        self.target = _stamp(target_radius, width)
+        self.old_target = _stamp(target_radius, width, hole=0.6 * target_radius)
+        self.hand = _stamp(max(2.0, 0.022 * size), width)
+        background = np.full((height, width, 3), 255, dtype=np.uint8)  # white
+        start, target = self.pixel(self.start), self.pixel(first_target)
+        _polyline(background, [start, target], _GREY, 1)
+        _stamp(max(2.0, 0.012 * size), width).put(background, start, _DARK_GREY)
+        self.background = background
+        self.drawn = 1  # samples of the path drawn into the background
+
+    def offset(self, vector) -> tuple[float, float]:
+        """Pixel displacement (x right, y down) of a vector (dim,) in metres."""
+        scale = self.scale
+        if self.dim == 1:
+            return vector[0] * scale, 0.0
+        if self.dim == 2:
+            return vector[0] * scale, -vector[1] * scale
+        (a, b, c), (d, e, f) = _PROJECTION
+        x, y, z = vector
+        return (a * x + b * y + c * z) * scale, -(d * x + e * y + f * z) * scale
+
+    def pixel(self, point) -> tuple[float, float]:
+        """Pixel coordinates (x, y) of a position (dim,) in metres."""
+        dx, dy = self.offset([p - s for p, s in zip(point, self.start)])
+        return self.cx + dx, self.cy + dy
+
+    def frame(self, env: PointReachEnv) -> np.ndarray:
+        samples = self.trajectory
+        hand = self.pixel([axis[0] for axis in env._z])
+        if len(samples) > self.drawn:
+            path = [self.pixel([axis[0] for axis in z]) for z, _, _ in samples[self.drawn - 1 :]]
+            _polyline(self.background, path, _BLUE, self.line_width)
+            self.drawn = len(samples)
+        frame = self.background.copy()
+        if env._target != self.first_target:  # after a jump: the pre-jump target as a ring
+            self.old_target.put(frame, self.pixel(self.first_target), _PALE_GREEN)
+        self.target.put(frame, self.pixel(env._target), _GREEN)
+        offset = env._k - 1 - env._pulse_step
+        if env._pulse_step >= 0 and 0 <= offset < len(env._pulse):  # pushed over the last step
+            dx, dy = self.offset([0.3 * self.amplitude * w for w in env._pulse_direction])
+            _polyline(frame, [hand, (hand[0] + dx, hand[1] + dy)], _DARK_RED, self.line_width)
+        self.hand.put(frame, hand, _RED)
+        return frame
+
+
+class _Stamp:
+    """A disc (or the ring outside radius ``hole``) of pixels, to paint at any centre."""
+
+    def __init__(self, radius: float, width: int, hole: float = 0.0):
+        self.half = half = math.ceil(radius)
+        offsets = np.arange(-half, half + 1)
+        squared = offsets[None, :] ** 2 + offsets[:, None] ** 2
+        mask = squared <= radius * radius
+        if hole > 0:
+            mask &= squared > hole * hole
+        self.mask = mask
+        dy, dx = np.nonzero(mask)
+        self.flat = (dy - half) * width + (dx - half)  # offsets in a row-major frame
+
+    def put(self, frame: np.ndarray, centre: tuple[float, float], colour: np.ndarray) -> None:
+        """Paint the stamp in ``colour`` on the pixel nearest ``centre`` (x, y), clipped."""
+        height, width = frame.shape[:2]
+        half = self.half
+        x, y = round(centre[0]), round(centre[1])
+        if half <= x < width - half and half <= y < height - half:
+            frame.reshape(-1, 3)[self.flat + (y * width + x)] = colour
+            return
+        x0, y0 = max(x - half, 0), max(y - half, 0)
+        x1, y1 = min(x + half + 1, width), min(y + half + 1, height)
+        if x0 < x1 and y0 < y1:
+            mask = self.mask[y0 - y + half : y1 - y + half, x0 - x + half : x1 - x + half]
+            np.copyto(frame[y0:y1, x0:x1], colour, where=mask[:, :, None])
+
+
+@lru_cache(maxsize=64)
+def _stamp(radius: float, width: int, hole: float = 0.0) -> _Stamp:
+    return _Stamp(radius, width, hole)
+
+
+def _polyline(frame: np.ndarray, points: list, colour: np.ndarray, width: int) -> None:
+    """Draw the segments through ``points`` ((x, y) pixels), ``width`` (1 or 2) pixels thick.
+
+    Every segment is sampled at least once per pixel along its longer axis; each sample sets
+    a ``width`` x ``width`` block. Pixels outside the frame are dropped.
+    """
+    counts = [
+        max(math.ceil(max(abs(bx - ax), abs(by - ay))), 1)
+        for (ax, ay), (bx, by) in zip(points, points[1:])
+    ]
+    block = _BLOCKS[width]
+    height, frame_width = frame.shape[:2]
+    if sum(counts) > _SHORT_POLYLINE:
+        samples = _polyline_samples(np.asarray(points, dtype=np.float64), np.array(counts))
+        corner = np.rint(samples - (width - 1) / 2).astype(np.int64)
+        pixels = (corner[:, None, :] + np.array(block)[None, :, :]).reshape(-1, 2)
+        xs, ys = pixels[:, 0], pixels[:, 1]
+        keep = (xs >= 0) & (xs < frame_width) & (ys >= 0) & (ys < height)
+        frame[ys[keep], xs[keep]] = colour
+        return
+    shift = (width - 1) / 2
+    corners = [
+        # the arithmetic of _polyline_samples, so both paths give the same pixels
+        (round(ax + (bx - ax) * (i / count) - shift), round(ay + (by - ay) * (i / count) - shift))
+        for ((ax, ay), (bx, by)), count in zip(zip(points, points[1:]), counts)
+        for i in range(count)
+    ]
+    corners.append((round(points[-1][0] - shift), round(points[-1][1] - shift)))
+    flat = [
+        (y + oy) * frame_width + x + ox
+        for x, y in corners
+        for ox, oy in block
+        if 0 <= x + ox < frame_width and 0 <= y + oy < height
+    ]
+    frame.reshape(-1, 3)[flat] = colour
+
+
+def _polyline_samples(points: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """``counts[i]`` evenly spaced samples of each segment i of ``points``, then the last point."""
+    a, delta = points[:-1], np.diff(points, axis=0)
+    segment = np.repeat(np.arange(len(counts)), counts)
+    fraction = np.arange(segment.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    samples = a[segment] + delta[segment] * (fraction / counts[segment])[:, None]
+    return np.concatenate([samples, points[-1:]])
+
+
+def _open_window(frame: np.ndarray, fps: float):
+    """A matplotlib window showing ``frame``: (figure, image, pause)."""
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise RuntimeError(
+            "render_mode='human' needs a display (DISPLAY and WAYLAND_DISPLAY are unset); "
+            "use render_mode='rgb_array'"
+        )
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    backend = matplotlib.get_backend().lower()
+    if backend in {"agg", "cairo", "pdf", "pgf", "ps", "svg", "template"}:
+        raise RuntimeError(
+            f"render_mode='human' needs an interactive matplotlib backend, got {backend!r} "
+            "(install a GUI toolkit such as tkinter, or use render_mode='rgb_array')"
+        )
+    plt.ion()
+    figure, axes = plt.subplots()
+    axes.set_axis_off()
+    image = axes.imshow(frame)
+    figure.tight_layout()
+    return figure, image, partial(plt.pause, 1.0 / fps)

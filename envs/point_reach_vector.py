@@ -8,10 +8,12 @@ seeded with ``s + i``, exactly as a :class:`envs.point_reach.PointReachEnv` rese
 
 from __future__ import annotations
 
+from dataclasses import replace
 from numbers import Integral
 from typing import Any
 
 import numpy as np
+from gymnasium.envs.registration import EnvSpec
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -32,10 +34,21 @@ class PointReachVectorEnv(VectorEnv):
             is in ``infos["final_obs"]`` and its info in ``infos["final_info"]``).
         metrics: compute ``infos["metrics"]`` at episode ends (costs a little time; the raw
             per-step terms are always there).
-        max_episode_steps: passed by ``gym.make_vec``; episodes end at their duration, which
-            the configuration keeps within this limit.
-        **kwargs: the arguments of :class:`envs.point_reach.PointReachEnv`.
+        max_episode_steps: accepted for ``gym.make_vec`` (which passes a registered limit);
+            episodes end at their duration, and ``spec.max_episode_steps`` is the horizon.
+        **kwargs: the arguments of :class:`envs.point_reach.PointReachEnv` but
+            ``render_mode``, which must be None: the vector environment does not render
+            (``gym.make_vec(..., vectorization_mode="sync", render_mode="rgb_array")`` gives
+            copies that do).
+
+    At the step where episodes end, ``infos["metrics"]`` is a dict (computed when first read,
+    :class:`envs.reaching.LazyDict`) of arrays over the copies, each key ``k`` with its mask
+    ``_k``, and ``infos["_metrics"]`` the mask of the copies whose episode ended: what
+    ``gym.make_vec(..., vectorization_mode="sync")`` gives for the single environments' dicts.
+    The environment pickles and deep-copies; the copy continues every copy's episode.
     """
+
+    _spec: EnvSpec | None = None
 
     def __init__(
         self,
@@ -50,6 +63,12 @@ class PointReachVectorEnv(VectorEnv):
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
             raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
         self.autoreset_mode = mode
+        render_mode = kwargs.pop("render_mode", None)
+        if render_mode is not None:
+            raise ValueError(
+                f"render_mode must be None (the native vector environment does not render; "
+                f"use vectorization_mode='sync' for copies that do), got {render_mode!r}"
+            )
         self.metadata = {"autoreset_mode": mode, "render_modes": []}
         self.render_mode = None
         single = PointReachEnv(**kwargs)
@@ -73,6 +92,22 @@ class PointReachVectorEnv(VectorEnv):
     @property
     def control_step(self) -> float:
         return self.config.control_step
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Control steps of the longest episode (``duration_range`` max): the horizon."""
+        return self.config.max_steps
+
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The ``EnvSpec`` that ``gym.make_vec`` set, with ``max_episode_steps`` the horizon."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        if value is not None and value.max_episode_steps is None:
+            value = replace(value, max_episode_steps=self.max_episode_steps)
+        self._spec = value
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
         if seed is not None:

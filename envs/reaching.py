@@ -19,7 +19,8 @@ The point-mass and arm environments score a reach the same way (SCIENCE.md secti
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+import copy
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,35 +114,129 @@ def perpendicular_directions(direction: np.ndarray, u: np.ndarray) -> np.ndarray
     return np.cos(angle) * first + np.sin(angle) * second
 
 
-class LazyMapping(Mapping):
-    """A read-only dict computed by ``compute()`` when first read.
+class LazyDict(dict):
+    """A ``dict`` whose keys are known now and whose values ``compute()`` gives when first read.
 
-    ``info["metrics"]`` and ``info["trajectory"]`` of the suite's environments are lazy: the
-    spectral metrics cost about as much as a whole episode of steps, and training loops that
-    never read them should not pay for them. Give ``compute`` as a ``functools.partial`` of a
-    module-level function over arrays so that the mapping pickles.
+    ``info["metrics"]`` and ``info["trajectory"]`` of the suite's environments are lazy dicts:
+    the spectral metrics cost more than a whole episode of steps, and training loops that never
+    read them do not pay for them. The keys are in the dict from the start (``in``, ``len`` and
+    iterating over the keys compute nothing); reading a value, ``items()``, ``values()``,
+    ``dict(d)``, ``{**d}``, ``d | other``, ``==``, ``repr``, ``json.dumps``, Gymnasium's merging
+    of vector infos (which recurses into dicts through ``items()``), any change to the dict,
+    ``copy``, ``deepcopy`` and ``pickle`` (the last three give a plain dict) compute all values
+    once, and the dict holds them from then on. ``compute`` must return a dict with exactly
+    ``keys``. Only C code that reads a dict's storage directly (``PyDict_Next``) before the
+    first read would see the placeholder values (None).
     """
 
-    def __init__(self, compute: Callable[[], dict]):
-        self._compute = compute
-        self._values: dict | None = None
+    __slots__ = ("_compute",)
 
-    def _evaluate(self) -> dict:
-        if self._values is None:
-            self._values = self._compute()
-        return self._values
+    def __init__(self, keys: Iterable[str], compute: Callable[[], dict]):
+        dict.__init__(self, dict.fromkeys(keys))
+        self._compute: Callable[[], dict] | None = compute
 
-    def __getitem__(self, key: str):
-        return self._evaluate()[key]
+    @property
+    def computed(self) -> bool:
+        """Whether the values have been computed."""
+        return self._compute is None
+
+    def _fill(self) -> None:
+        compute = self._compute
+        if compute is not None:
+            values = compute()
+            if values.keys() != dict.keys(self):
+                raise RuntimeError(
+                    f"LazyDict: compute() gave keys {sorted(values)}, expected {sorted(self)}"
+                )
+            dict.update(self, values)
+            self._compute = None
+
+    def __getitem__(self, key):
+        self._fill()
+        return dict.__getitem__(self, key)
+
+    def get(self, key, default=None):
+        self._fill()
+        return dict.get(self, key, default)
 
     def __iter__(self):
-        return iter(self._evaluate())
+        # Overridden (though the keys are known) so that dict(d), {**d} and d.copy() do not
+        # copy the storage directly but read the values through __getitem__.
+        return dict.__iter__(self)
 
-    def __len__(self) -> int:
-        return len(self._evaluate())
+    def values(self):
+        self._fill()
+        return dict.values(self)
+
+    def items(self):
+        self._fill()
+        return dict.items(self)
+
+    def __eq__(self, other):
+        self._fill()
+        if isinstance(other, LazyDict):
+            other._fill()
+        return dict.__eq__(self, other)
+
+    def __ne__(self, other):
+        result = self.__eq__(other)
+        return result if result is NotImplemented else not result
+
+    __hash__ = None
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}({self._evaluate()!r})"
+        self._fill()
+        return dict.__repr__(self)
+
+    def __or__(self, other):
+        self._fill()
+        return dict.__or__(self, other)
+
+    def __ror__(self, other):
+        self._fill()
+        return dict.__ror__(self, other)
+
+    def copy(self) -> dict:
+        self._fill()
+        return dict(dict.items(self))
+
+    __copy__ = copy
+
+    def __deepcopy__(self, memo) -> dict:
+        return copy.deepcopy(self.copy(), memo)
+
+    def __reduce__(self):
+        return (dict, (self.copy(),))
+
+    def __reduce_ex__(self, protocol):
+        return self.__reduce__()
+
+
+def _filling(name: str):
+    """The dict method ``name``, computing the values first (for the methods that change it)."""
+    method = getattr(dict, name)
+
+    def wrapper(self, *args, **kwargs):
+        self._fill()
+        return method(self, *args, **kwargs)
+
+    wrapper.__name__ = wrapper.__qualname__ = name
+    wrapper.__doc__ = method.__doc__
+    return wrapper
+
+
+for _name in (
+    "__setitem__",
+    "__delitem__",
+    "__ior__",
+    "clear",
+    "pop",
+    "popitem",
+    "setdefault",
+    "update",
+):
+    setattr(LazyDict, _name, _filling(_name))
+del _name
 
 
 def jump_step_probabilities(

@@ -40,7 +40,6 @@ from envs.analytic import min_jerk, min_jerk_cost
 from envs.arm_reach import (
     HAND_ACCELERATION_LIMIT,
     JOINT_SPEED_LIMIT,
-    MAX_STEPS,
     OBS_ACTIVATION,
     OBS_AMPLITUDE,
     OBS_HAND_POSITION,
@@ -95,8 +94,11 @@ def test_registration():
     for env_id, kwargs in zip(ARM_IDS, ARM_TASKS.values()):
         spec = gym.spec(env_id)
         assert spec.entry_point == "envs.arm_reach:ArmReachEnv"
-        assert spec.max_episode_steps == MAX_STEPS
+        # No registered limit (gym.make would stack a TimeLimit of it): the made env's spec
+        # carries the horizon of its configuration.
+        assert spec.max_episode_steps is None
         assert spec.kwargs == kwargs
+        assert gym.make(env_id).spec.max_episode_steps == 50
 
 
 def test_import_envs_does_not_load_mujoco():
@@ -279,7 +281,8 @@ def test_episode_ends_at_the_movement_duration_with_lazy_metrics():
         assert not info["unstable"]
     assert obs[OBS_TIME_TO_GO] == 0.0
     metrics = info["metrics"]
-    assert isinstance(metrics, EpisodeMetrics) and metrics._values is None  # not computed yet
+    assert isinstance(metrics, EpisodeMetrics) and isinstance(metrics, dict)
+    assert not metrics.computed  # a lazy dict: computed when first read
     expected = set(metric_keys(3)) | {"clipped_actions", "unstable"}
     assert set(metrics) == expected
     assert {"peak_speed_ratio", "max_path_deviation"} <= set(metrics)

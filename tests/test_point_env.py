@@ -236,7 +236,9 @@ def test_the_discrete_bound_on_the_seed_example_by_hand():
         ({"jump_window": (0.4, 0.1)}, "jump_window"),
         ({"perturbation_force": -1.0}, "perturbation_force must be > 0"),
         ({"perturbation_hold": float("nan")}, "perturbation_hold"),
-        ({"render_mode": "human"}, "render_mode must be None"),
+        ({"render_mode": "rgb"}, r"render_mode must be None or one of \['human', 'rgb_array'\]"),
+        ({"render_mode": "rgb_array", "width": 8}, r"width must be an integer in 16\.\.4096"),
+        ({"height": 1.5}, "height must be an integer"),
     ],
 )
 @pytest.mark.filterwarnings("ignore:.*render_mode:UserWarning")
