@@ -13,16 +13,9 @@ import pytest
 
 import envs  # noqa: F401  (registers the MinJerk ids)
 
-POINT_RENDER = pytest.mark.xfail(
-    strict=False,
-    reason="SB3 builds string ids with render_mode='rgb_array', which the point mass refuses",
-)
-
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "env_id", [pytest.param("MinJerk/PointReach1D-v0", marks=POINT_RENDER), "MinJerk/ArmReach-v0"]
-)
+@pytest.mark.parametrize("env_id", ["MinJerk/PointReach1D-v0", "MinJerk/ArmReach-v0"])
 def test_sb3_ppo_learns_from_the_id_string(env_id):
     from stable_baselines3 import PPO
 

@@ -19,11 +19,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-POINT_RENDER = pytest.mark.xfail(
-    strict=False,
-    reason="make_vec_env asks for render_mode='rgb_array', which the point-mass tasks refuse",
-)
-
 
 def _run(script: str) -> subprocess.CompletedProcess:
     return subprocess.run(
@@ -38,7 +33,7 @@ def _run(script: str) -> subprocess.CompletedProcess:
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "env_id",
-    ["MinJerk/ArmReach-v0", pytest.param("MinJerk/PointReach1D-v0", marks=POINT_RENDER)],
+    ["MinJerk/ArmReach-v0", "MinJerk/PointReach1D-v0"],
 )
 def test_sb3_subprocess_workers_make_the_module_id_form(env_id):
     done = _run(
