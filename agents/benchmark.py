@@ -82,7 +82,7 @@ def import_packages(packages: Iterable[str]) -> list[str]:
 
 def reference_model(env_id: str, root: Path | None = None) -> Path | None:
     """The shipped PPO policy folder of a task, if there is one (``models/<task>/``)."""
-    from agents.training import MODELS_DIR
+    from agents.paths import MODELS_DIR
 
     base = Path(root) if root is not None else MODELS_DIR
     folder = base / env_id.split("/")[-1]

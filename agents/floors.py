@@ -28,6 +28,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from agents.rollouts import baseline_records
 from envs import _checks
 from envs.point_reach import PointReachConfig
 
@@ -112,8 +113,6 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
     (exact in the limit of many episodes); its median is that optimum's median, not a bound
     on every agent's median.
     """
-    from agents.training import baseline_records
-
     count = _checks.integer("episodes", episodes, 1)
     seed = _checks.integer("seed", seed, 0)
     source = gym.make(env_id, **env_kwargs)

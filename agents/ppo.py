@@ -30,15 +30,15 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.training import (
+from agents.paths import (
     CONFIG_FILE,
     MODEL_FILE,
     MODELS_DIR,
     STATS_FILE,
     env_name,
     latest_checkpoint,
-    parse_normalize,
 )
+from agents.zoo_format import parse_normalize
 
 
 def default_model_dir(env_id: str) -> Path:

@@ -274,11 +274,13 @@ def test_resume_continues_from_checkpoint_with_its_statistics(tmp_path):
 
 
 def test_a_signal_asks_training_to_stop_and_a_second_stops_at_once():
-    stop = training._StopRequest()
+    from agents.training.callbacks import StopOnRequestCallback, StopRequest
+
+    stop = StopRequest()
     before = signal.getsignal(signal.SIGINT)
     with stop.handling(signal.SIGINT, signal.SIGTERM):
         assert signal.getsignal(signal.SIGTERM) == stop._handle
-        callback = training._callbacks()[-1](stop)  # StopOnRequestCallback
+        callback = StopOnRequestCallback(stop)
         assert callback._on_step()  # training goes on until a signal comes
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(0.01)  # Python runs the handler between bytecodes
