@@ -32,6 +32,7 @@ The modules, one job each::
     plan          RunPlan and prepare_run: what a command will do, checked before any write
     launch        execute, train and export_reference
     run           TrainingRun: one run in its folder (build, learn, checkpoint, save)
+    model         the PPO model of a run: a new one (warm started) or a resumed one
     callbacks     the SB3 callbacks (periodic evaluation, checkpoints, critic warm-up, stop)
     bars          the benchmark bars, evaluation.json and the tables of the bars
     init_from     warm starts: parameters and statistics from another run

@@ -37,9 +37,10 @@ from agents.training.hyperparams import (
     steps_option,
 )
 from agents.training.imitation import imitate, imitation_data, imitation_options
-from agents.training.init_from import action_scale_of, warm_start, warm_start_statistics
+from agents.training.init_from import action_scale_of
+from agents.training.model import load_model, new_model
 from agents.training.provenance import git_revision, machine_info
-from agents.zoo_format import parse_normalize, resolve_policy
+from agents.zoo_format import parse_normalize
 
 
 class TrainingRun:
@@ -204,68 +205,17 @@ class TrainingRun:
             arguments["learning_rate"] = WarmupSchedule(
                 arguments.get("learning_rate", 3e-4), self.critic_warmup, ramp, self.total_timesteps
             )
+        tensorboard_log = str(self.out / "tb")
         if resume_from is not None:
-            self._load(resume_from, venv, arguments)
+            self.venv, self.model = load_model(resume_from, venv, arguments, tensorboard_log)
             return
-        self._create(venv, arguments, normalize, copy_statistics)
+        # the training env's action scale, to which a warm start rescales the source's actions
+        scale = action_scale_of(self.env_id, self.train_env_kwargs) if hp.get("init_from") else None
+        self.venv, self.model = new_model(
+            hp, venv, arguments, normalize, copy_statistics, self.seed, tensorboard_log, scale
+        )
         if imitation is not None:
             self.imitate(imitation)
-
-    def _load(self, resume_from: Path, venv, arguments: Mapping[str, Any]) -> None:
-        """The model and statistics of ``resume_from`` on ``venv``, with this block's schedules."""
-        from stable_baselines3 import PPO
-        from stable_baselines3.common.vec_env import VecNormalize
-
-        stats = resume_from / STATS_FILE
-        if stats.exists():
-            venv = VecNormalize.load(str(stats), venv)
-            venv.training = True
-        self.venv = venv
-        self.model = PPO.load(
-            resume_from / MODEL_FILE,
-            env=venv,
-            device="cpu",
-            tensorboard_log=str(self.out / "tb"),
-            custom_objects={
-                k: arguments[k] for k in ("learning_rate", "clip_range") if k in arguments
-            },
-        )
-
-    def _create(
-        self,
-        venv,
-        arguments: Mapping[str, Any],
-        normalize: dict[str, Any] | None,
-        copy_statistics: bool,
-    ) -> None:
-        """A new model on ``venv`` (wrapped in VecNormalize when the block normalises), warm
-        started from ``init_from`` when the block names one."""
-        from stable_baselines3 import PPO
-        from stable_baselines3.common.vec_env import VecNormalize
-
-        hp = self.hyperparams
-        if normalize is not None:
-            normalize.setdefault("gamma", arguments.get("gamma", 0.99))
-            venv = VecNormalize(venv, **normalize)
-            if hp.get("init_from") and copy_statistics:
-                warm_start_statistics(venv, hp["init_from"])
-        self.venv = venv
-        self.model = PPO(
-            resolve_policy(hp.get("policy", "MlpPolicy")),
-            venv,
-            seed=self.seed,
-            device="cpu",
-            verbose=0,
-            tensorboard_log=str(self.out / "tb"),
-            **arguments,
-        )
-        if hp.get("init_from"):
-            copied = warm_start(
-                self.model.policy,
-                hp["init_from"],
-                action_scale_of(self.env_id, self.train_env_kwargs),
-            )
-            print(f"initialised {len(copied)} tensors from {hp['init_from']}", flush=True)
 
     def imitate(self, options: Mapping[str, Any]) -> dict[str, Any]:
         """Behaviour cloning of the ``imitate`` agent before PPO
