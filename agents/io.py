@@ -52,14 +52,36 @@ def _json_safe(value: Any) -> Any:
     return value
 
 
+def json_text(data: Any) -> str:
+    """``data`` as indented, sorted, strict JSON (NaN -> null), with a final newline."""
+    return json.dumps(_json_safe(data), indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+
 def atomic_write_json(path: str | os.PathLike, data: Any) -> Path:
-    """Write ``data`` as indented, sorted, strict JSON (NaN -> null), atomically."""
-    text = json.dumps(_json_safe(data), indent=2, sort_keys=True, allow_nan=False) + "\n"
+    """Write ``data`` as :func:`json_text`, atomically."""
+    text = json_text(data)
     return atomic_write(path, lambda file: file.write(text))
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write(path, lambda file: file.write(text))
+
+
+def write_if_changed(path: str | os.PathLike, content: str | bytes) -> bool:
+    """Write ``content`` atomically unless ``path`` already holds exactly those bytes.
+
+    Text is written as UTF-8. Returns whether the file was written; a file left alone keeps
+    its modification time.
+    """
+    path = Path(path)
+    data = content.encode() if isinstance(content, str) else bytes(content)
+    try:
+        if path.read_bytes() == data:
+            return False
+    except OSError:  # missing or unreadable: write it
+        pass
+    atomic_write(path, lambda file: file.write(data), mode="wb")
+    return True
 
 
 def check_writable(folder: str | os.PathLike) -> Path:

@@ -12,20 +12,37 @@ Figures (PNG under ``<out>/figures/``), each with axes in units:
 (g) ``learning_curves.png``: PPO learning curves of the shipped runs;
 (h) ``learned_gains.png``: the feedback gains of the gain-actor PPO policies against the LQ
     optimum's (``AxisSharedPolicy.gain_schedule``).
+
+Numbers are reported at the precision the computation supports: a statistic below its metric's
+resolution (:func:`resolution`) is float noise and reads "< 10 nm" (or the metric's label) in
+the tables and 0.0 in ``benchmark.csv`` and ``benchmark.json``, which round the rest to
+:data:`SIGNIFICANT_DIGITS` significant digits. Figures are drawn from values rounded below
+what a pixel shows, and PNGs carry no software version, so the same inputs give the same bytes.
+
+A rerun rewrites only what changed: a file whose new content equals the old is left alone,
+and ``<out>/figures/.inputs.json`` records a digest of each figure's inputs (the drawing code,
+the library versions and the data or policy files it shows) and of its PNG; a figure whose
+inputs and file match the record is not drawn again. The record is local state (git ignores
+``results/figures/.inputs.json``): a checkout without it draws every figure once, and the
+same inputs give the same bytes.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
+import importlib.util
 import io
+import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from agents.io import atomic_write, atomic_write_json, atomic_write_text
+from agents.io import json_text, write_if_changed
 
 #: Columns of the markdown tables: (metric, header, scale, format).
 TABLE_COLUMNS = (
@@ -49,19 +66,134 @@ AGENT_COLOURS = {
     "zero": "tab:gray",
 }
 
+# ---- precision --------------------------------------------------------------------------------
+
+#: Significant digits of the statistics in ``benchmark.csv`` and ``benchmark.json``. The PPO
+#: policies compute in float32: between machines their results differ by up to about 3e-5 of
+#: the value in the smallest metrics above resolution (a terminal speed of 0.24 mm/s) and by
+#: about 1e-7 in the others, so a fourth digit can still differ in rare cases.
+SIGNIFICANT_DIGITS = 4
+#: Resolution of lengths (m): the agents observe and act in float32, whose spacing at the
+#: tasks' 0.1-0.2 m is 7-15 nm; a shorter length is below what the computation resolves.
+LENGTH_RESOLUTION = (1e-8, "10 nm")
+#: Resolution of speeds (m/s): the float32 spacing at the tasks' speeds of about 1 m/s.
+SPEED_RESOLUTION = (1e-7, "0.1 µm/s")
+#: Resolution of times (s): far below a control step.
+TIME_RESOLUTION = (1e-9, "1 ns")
+#: Resolution of the dimensionless scores of order 1 (ratios, success, LDLJ, SPARC, return).
+SCORE_RESOLUTION = (1e-6, "1e-6")
+#: An interval half-width below this fraction of its mean is float noise (every episode gave
+#: the same value up to round-off) and is reported as 0.
+RELATIVE_RESOLUTION = 1e-6
+
+_LENGTH_METRICS = ("amplitude", "endpoint_error", "max_path_deviation")
+_SPEED_METRICS = ("terminal_speed", "peak_speed")
+_TIME_METRICS = ("duration", "movement_time", "jump_time", "perturbation_time")
+_SCORE_METRICS = ("success", "ldlj", "sparc", "return", "clipped_actions", "unstable")
+
+
+def resolution(metric: str) -> tuple[float, str]:
+    """(resolution in SI units, its label) of ``metric``: a nonzero statistic below it is noise.
+
+    Costs (``jerk_cost`` ...) and metrics the suite does not define have none: ``(0.0, "")``.
+    """
+    if metric in _LENGTH_METRICS:
+        return LENGTH_RESOLUTION
+    if metric in _SPEED_METRICS:
+        return SPEED_RESOLUTION
+    if metric in _TIME_METRICS:
+        return TIME_RESOLUTION
+    if metric in _SCORE_METRICS or metric.endswith("_ratio"):
+        return SCORE_RESOLUTION
+    return (0.0, "")
+
+
+def _floor(metric: str, reference: float = math.nan) -> float:
+    """The value below which a statistic of ``metric`` is noise; ``reference``: its mean,
+    for an interval half-width (:data:`RELATIVE_RESOLUTION` of it)."""
+    floor = resolution(metric)[0]
+    if math.isfinite(reference):
+        floor = max(floor, RELATIVE_RESOLUTION * abs(reference))
+    return floor
+
+
+def round_significant(value: float, digits: int = SIGNIFICANT_DIGITS) -> float:
+    """``value`` rounded to ``digits`` significant digits (NaN, infinities and 0 unchanged)."""
+    if not math.isfinite(value) or value == 0:
+        return value
+    return float(f"{value:.{digits - 1}e}") + 0.0
+
+
+def resolved(value: Any, metric: str, reference: Any = None) -> float:
+    """A statistic as the computation resolves it: NaN for ``None``/NaN, 0.0 below the
+    metric's resolution (or below :data:`RELATIVE_RESOLUTION` of ``reference``, the mean of an
+    interval half-width), else rounded to :data:`SIGNIFICANT_DIGITS` significant digits."""
+    value = _number(value)
+    if not math.isfinite(value):
+        return value
+    if abs(value) < _floor(metric, _number(reference)):
+        return 0.0
+    return round_significant(value)
+
+
+def resolved_summary(summary: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Each metric's ``mean``, ``ci95`` and ``median`` :func:`resolved`; ``n`` as it is."""
+    out = {}
+    for metric, stats in summary.items():
+        mean = stats.get("mean")
+        out[metric] = {
+            **stats,
+            "mean": resolved(mean, metric),
+            "ci95": resolved(stats.get("ci95"), metric, mean),
+            "median": resolved(stats.get("median"), metric),
+        }
+    return out
+
+
+def _unsigned_zero(text: str) -> str:
+    """``-0.000`` (a tiny negative number in a fixed format) as ``0.000``."""
+    try:
+        zero = float(text.rstrip("%")) == 0
+    except ValueError:
+        return text
+    return text.lstrip("-") if zero else text
+
+
+def format_value(
+    value: Any, metric: str, scale: float = 1.0, fmt: str = "{:.3g}", unit: str = ""
+) -> str:
+    """A statistic for a table: ``-`` when missing or NaN, ``< 10 nm`` (the metric's resolution)
+    when nonzero and below it, else ``fmt`` of ``value * scale`` followed by `` unit``."""
+    value = _number(value)
+    if not math.isfinite(value):
+        return "-"
+    if value != 0 and abs(value) < _floor(metric):
+        return f"< {resolution(metric)[1]}"
+    text = _unsigned_zero(fmt.format(value * scale))
+    return f"{text} {unit}" if unit else text
+
+
+#: The tables' note on the resolutions.
+PRECISION_NOTE = (
+    f"Below the resolution of the float computation a value reads < {LENGTH_RESOLUTION[1]} "
+    f"(lengths), < {SPEED_RESOLUTION[1]}",
+    f"(speeds) or < {SCORE_RESOLUTION[1]} (scores); an interval below "
+    f"{RELATIVE_RESOLUTION:.0e} of its mean is left out.".replace("e-0", "e-"),
+)
+
 
 def _number(value: Any) -> float:
     """A float; ``None`` (JSON's null for NaN) and missing values as NaN."""
     return math.nan if value is None else float(value)
 
 
-def _cell(stats: dict[str, float] | None, scale: float, fmt: str) -> str:
+def _cell(stats: dict[str, float] | None, metric: str, scale: float, fmt: str) -> str:
     if not stats or not math.isfinite(_number(stats.get("mean"))):
         return "-"
-    text = fmt.format(stats["mean"] * scale)
+    text = format_value(stats["mean"], metric, scale, fmt)
     half = _number(stats.get("ci95"))
-    if math.isfinite(half) and half > 0:
-        text += " ± " + fmt.format(half * scale)
+    if math.isfinite(half) and half > 0 and half >= _floor(metric, _number(stats["mean"])):
+        text += " ± " + format_value(half, metric, scale, fmt)
     return text
 
 
@@ -96,20 +228,24 @@ def summary_table(results: Sequence[dict[str, Any]]) -> list[str]:
                 cells.append("")
                 continue
             summary = match[0]["summary"]
-            ratio = _number(summary.get(_cost_key(summary, "jerk_ratio"), {}).get("mean"))
-            error = _number(summary.get("endpoint_error", {}).get("mean")) * 1e3
-            success = _number(summary.get("success", {}).get("mean"))
-            cells.append(f"{ratio:.3f} / {error:.2g} mm / {success:.0%}")
+            key = _cost_key(summary, "jerk_ratio")
+            ratio = format_value(summary.get(key, {}).get("mean"), key, fmt="{:.3f}")
+            error = format_value(
+                summary.get("endpoint_error", {}).get("mean"), "endpoint_error", 1e3, "{:.2g}", "mm"
+            )
+            success = format_value(summary.get("success", {}).get("mean"), "success", fmt="{:.0%}")
+            cells.append(f"{ratio} / {error} / {success}")
         lines.append(f"| {task.split('/')[-1]} | " + " | ".join(cells) + " |")
     lines.append("")
     lines.append("Cells: mean jerk cost / J* (the order's analogue where the task scores another")
     lines.append("derivative), mean endpoint error, success rate.")
+    lines.extend(PRECISION_NOTE)
     return lines
 
 
-def write_tables(results: Sequence[dict[str, Any]], out_dir: Path) -> dict[str, Path]:
-    """``benchmark.md``, ``benchmark.csv`` and ``benchmark.json`` from the job results."""
-    out_dir = Path(out_dir)
+def _table_texts(results: Sequence[dict[str, Any]]) -> dict[str, str]:
+    """The contents of ``benchmark.md``, ``summary.md``, ``benchmark.csv`` and
+    ``benchmark.json`` (keys ``md``, ``summary``, ``csv``, ``json``)."""
     by_task: dict[str, list[dict[str, Any]]] = {}
     for result in results:
         by_task.setdefault(result["env"], []).append(result)
@@ -132,11 +268,12 @@ def write_tables(results: Sequence[dict[str, Any]], out_dir: Path) -> dict[str, 
         lines.append("|---" * (len(TABLE_COLUMNS) + 1) + "|")
         for result in task_results:
             summary = result["summary"]
-            cells = [
-                _cell(summary.get(_cost_key(summary, m)), s, f) for m, _, s, f in TABLE_COLUMNS
-            ]
+            cells = []
+            for metric, _, scale, fmt in TABLE_COLUMNS:
+                key = _cost_key(summary, metric)
+                cells.append(_cell(summary.get(key), key, scale, fmt))
             lines.append(f"| {result['agent']} | " + " | ".join(cells) + " |")
-            for metric, stats in summary.items():
+            for metric, stats in resolved_summary(summary).items():
                 rows.append(
                     [
                         task,
@@ -151,18 +288,70 @@ def write_tables(results: Sequence[dict[str, Any]], out_dir: Path) -> dict[str, 
         lines.append("")
     compact = summary_table(results)
     lines[6:6] = ["## Summary", "", *compact, ""]
-    paths = {
-        "md": atomic_write_text(out_dir / "benchmark.md", "\n".join(lines)),
-        "summary": atomic_write_text(out_dir / "summary.md", "\n".join(compact) + "\n"),
-    }
     buffer = io.StringIO()
     writer = csv.writer(buffer)
     writer.writerow(["env", "agent", "metric", "mean", "ci95", "median", "n"])
     writer.writerows(rows)
-    paths["csv"] = atomic_write_text(out_dir / "benchmark.csv", buffer.getvalue())
-    summaries = [{k: r[k] for k in ("env", "agent", "seed", "summary")} for r in results]
-    paths["json"] = atomic_write_json(out_dir / "benchmark.json", {"results": summaries})
+    metrics = sorted({m for r in results for m in r["summary"]})
+    precision = {
+        "significant_digits": SIGNIFICANT_DIGITS,
+        "relative_resolution": RELATIVE_RESOLUTION,
+        "resolution": {m: resolution(m)[0] for m in metrics if resolution(m)[0] > 0},
+    }
+    summaries = [
+        {
+            **{k: r[k] for k in ("env", "agent", "seed")},
+            "summary": resolved_summary(r["summary"]),
+        }
+        for r in results
+    ]
+    return {
+        "md": "\n".join(lines),
+        "summary": "\n".join(compact) + "\n",
+        "csv": buffer.getvalue(),
+        "json": json_text({"precision": precision, "results": summaries}),
+    }
+
+
+TABLE_FILES = {
+    "md": "benchmark.md",
+    "summary": "summary.md",
+    "csv": "benchmark.csv",
+    "json": "benchmark.json",
+}
+
+
+def write_tables(results: Sequence[dict[str, Any]], out_dir: Path) -> dict[str, Path]:
+    """``benchmark.md``, ``summary.md``, ``benchmark.csv`` and ``benchmark.json`` from the job
+    results; each is written only where its content changed. Returns the paths, by key."""
+    out_dir = Path(out_dir)
+    paths = {}
+    for key, text in _table_texts(results).items():
+        paths[key] = out_dir / TABLE_FILES[key]
+        write_if_changed(paths[key], text)
     return paths
+
+
+#: The markers of the README's results block.
+README_MARKERS = ("<!-- results:start -->", "<!-- results:end -->")
+
+
+def update_readme(readme: Path, lines: Sequence[str]) -> bool:
+    """Put ``lines`` between the results markers of ``readme``; whether the file changed.
+
+    A file that is missing or lacks either marker is left alone.
+    """
+    try:
+        text = Path(readme).read_text(encoding="utf-8")
+    except OSError:
+        return False
+    start, end = README_MARKERS
+    head, found, rest = text.partition(start + "\n")
+    _, found_end, tail = rest.partition(end)
+    if not found or not found_end:
+        return False
+    new = head + start + "\n" + "\n".join(lines) + "\n" + end + tail
+    return write_if_changed(readme, new)
 
 
 # ---- figures ---------------------------------------------------------------------------------
@@ -177,16 +366,22 @@ def _pyplot():
     return plt
 
 
+#: PNG settings: 110 dpi, tight bounds, no software version in the metadata (the bytes depend
+#: only on the pixels).
+SAVE_OPTIONS = {"format": "png", "dpi": 110, "bbox_inches": "tight", "metadata": {"Software": None}}
+
+
 def _save(fig, path: Path) -> Path:
-    atomic_write(
-        path, lambda file: fig.savefig(file, format="png", dpi=110, bbox_inches="tight"), mode="wb"
-    )
+    """Render ``fig`` as PNG and write it to ``path`` unless the file holds those bytes."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, **SAVE_OPTIONS)
     _pyplot().close(fig)
+    write_if_changed(path, buffer.getvalue())
     return path
 
 
 def figure_seed(path: Path) -> Path:
-    """(a) The seed's figure: the minimum-jerk reach of 10 cm in 0.5 s and its derivatives."""
+    """(a) Hogan's example: the minimum-jerk reach of 10 cm in 0.5 s and its derivatives."""
     from envs.analytic import min_jerk
 
     plt = _pyplot()
@@ -354,33 +549,83 @@ def figure_arm(by_agent: dict[str, dict[str, np.ndarray]], path: Path) -> Path |
     return _save(fig, path)
 
 
-def figure_summary(results: Sequence[dict[str, Any]], path: Path) -> Path:
-    """(f) jerk_ratio and endpoint_error (mean, 95% interval) per agent per task."""
-    plt = _pyplot()
+#: Significant digits of the bar heights and intervals that ``summary.png`` draws.
+FIGURE_DIGITS = 3
+
+
+def summary_bars(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """What ``summary.png`` draws: the tasks, the agents, and per metric (``jerk_ratio``,
+    ``endpoint_error``) and agent the bars ``[task index, height, half-width, below]``.
+
+    Heights and half-widths are in the figure's units, rounded to :data:`FIGURE_DIGITS`
+    significant digits; a nonzero mean below the metric's resolution is drawn at the
+    resolution with ``below`` true; an exact zero is not drawn (log axes).
+    """
     tasks = list(dict.fromkeys(r["env"].split("/")[-1] for r in results))
     agents_present = [a for a in AGENT_ORDER if any(r["agent"] == a for r in results)]
+    bars: dict[str, dict[str, list[list[Any]]]] = {}
+    for metric, scale in (("jerk_ratio", 1.0), ("endpoint_error", 1e3)):
+        for agent in agents_present:
+            rows = bars.setdefault(metric, {}).setdefault(agent, [])
+            for j, task in enumerate(tasks):
+                for r in results:
+                    if r["agent"] != agent or r["env"].split("/")[-1] != task:
+                        continue
+                    key = _cost_key(r["summary"], metric)
+                    stats = r["summary"].get(key, {})
+                    mean = _number(stats.get("mean"))
+                    if not math.isfinite(mean) or mean <= 0:
+                        continue
+                    floor = _floor(key)
+                    if mean < floor:
+                        rows.append([j, round_significant(floor * scale, FIGURE_DIGITS), 0.0, True])
+                        continue
+                    half = resolved(stats.get("ci95"), key, mean)
+                    half = half if math.isfinite(half) else 0.0
+                    rows.append(
+                        [
+                            j,
+                            round_significant(mean * scale, FIGURE_DIGITS),
+                            round_significant(half * scale, FIGURE_DIGITS),
+                            False,
+                        ]
+                    )
+    return {"tasks": tasks, "agents": agents_present, "bars": bars}
+
+
+def figure_summary(results: Sequence[dict[str, Any]], path: Path) -> Path:
+    """(f) jerk_ratio and endpoint_error (mean, 95% interval) per agent per task
+    (:func:`summary_bars`); hatched bars: below the resolution, drawn at it."""
+    plt = _pyplot()
+    drawn = summary_bars(results)
+    tasks, agents_present = drawn["tasks"], drawn["agents"]
     fig, axes = plt.subplots(2, 1, figsize=(max(8, 1.4 * len(tasks)), 8), sharex=True)
     width = 0.8 / max(1, len(agents_present))
     for i, agent in enumerate(agents_present):
-        for ax, metric, scale in ((axes[0], "jerk_ratio", 1.0), (axes[1], "endpoint_error", 1e3)):
-            xs, ys, es = [], [], []
-            for j, task in enumerate(tasks):
-                for r in results:
-                    if r["agent"] == agent and r["env"].split("/")[-1] == task:
-                        stats = r["summary"].get(_cost_key(r["summary"], metric), {})
-                        mean = _number(stats.get("mean"))
-                        if math.isfinite(mean) and mean > 0:
-                            xs.append(j + (i - len(agents_present) / 2 + 0.5) * width)
-                            ys.append(mean * scale)
-                            half = _number(stats.get("ci95"))
-                            es.append(half * scale if math.isfinite(half) else 0.0)
-            ax.bar(xs, ys, width, yerr=es, color=AGENT_COLOURS.get(agent), label=agent)
+        for ax, metric in ((axes[0], "jerk_ratio"), (axes[1], "endpoint_error")):
+            rows = drawn["bars"][metric][agent]
+            offset = (i - len(agents_present) / 2 + 0.5) * width
+            for below in (False, True):
+                chosen = [row for row in rows if row[3] == below]
+                ax.bar(
+                    [row[0] + offset for row in chosen],
+                    [row[1] for row in chosen],
+                    width,
+                    yerr=None if below else [row[2] for row in chosen],
+                    color="none" if below else AGENT_COLOURS.get(agent),
+                    edgecolor=AGENT_COLOURS.get(agent) if below else None,
+                    hatch="///" if below else None,
+                    label=None if below else agent,
+                )
     axes[0].axhline(1.0, color="k", lw=0.8)
     axes[0].set_ylabel("jerk cost / J*")
     axes[0].set_yscale("log")
     axes[0].legend(ncol=len(agents_present), fontsize=8)
     axes[1].set_ylabel("endpoint error (mm)")
     axes[1].set_yscale("log")
+    axes[1].set_title(
+        f"hatched: a mean below the resolution ({LENGTH_RESOLUTION[1]}), drawn at it", fontsize=8
+    )
     axes[1].set_xticks(range(len(tasks)))
     axes[1].set_xticklabels(tasks, rotation=30, ha="right")
     for ax in axes:
@@ -533,16 +778,21 @@ def _one_episode_per_target(tr: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: v[keep] for k, v in tr.items()}
 
 
+def _order_folders(model_root: Path) -> dict[int, Path]:
+    """cost order -> the folder of the cost-order experiment's PPO policy on the 1-D reach."""
+    folders = {3: Path(model_root) / "PointReach1D-v0"}
+    for order in (2, 4):
+        folders[order] = Path(model_root) / f"PointReach1D-v0-order{order}"
+    return folders
+
+
 def cost_order_profiles(model_root: Path) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """Normalised speed profiles of the cost-order PPO policies on the seed's 1-D reach."""
+    """Normalised speed profiles of the cost-order PPO policies on one 1-D episode (seed 0)."""
     import agents
     from agents.evaluation import evaluate
 
-    folders = {3: model_root / "PointReach1D-v0"}
-    for order in (2, 4):
-        folders[order] = model_root / f"PointReach1D-v0-order{order}"
     profiles = {}
-    for order, folder in sorted(folders.items()):
+    for order, folder in sorted(_order_folders(model_root).items()):
         if not (folder / "model.zip").exists():
             continue
         kwargs = {"cost_order": order} if order != 3 else {}
@@ -557,48 +807,244 @@ def cost_order_profiles(model_root: Path) -> dict[int, tuple[np.ndarray, np.ndar
     return profiles
 
 
-def build_report(results: Sequence[dict[str, Any]], jobs, out_dir: Path) -> list[Path]:
-    """Tables and figures (a)-(g) of the benchmark from its job results."""
+#: Decimals (SI units) of the trajectory values the figures draw: 10 µm and 10 µm/s, far below
+#: a pixel (about 0.5 mm of a path, 3 mm/s of a speed profile) and far above float noise.
+TRAJECTORY_DECIMALS = {"t": 9, "pos": 5, "vel": 5, "target": 5}
+#: The figure record in ``<out>/figures/``.
+MANIFEST_NAME = ".inputs.json"
+
+
+def drawn_trajectories(tr: dict[str, np.ndarray], episodes: slice) -> dict[str, np.ndarray]:
+    """The arrays of ``tr`` that the figures draw, for ``episodes``, rounded to
+    :data:`TRAJECTORY_DECIMALS` (NaN kept, no negative zeros)."""
+    return {
+        key: np.round(np.asarray(tr[key][episodes], dtype=float), decimals) + 0.0
+        for key, decimals in TRAJECTORY_DECIMALS.items()
+        if key in tr
+    }
+
+
+def _round_relative(values: Any, digits: int) -> np.ndarray:
+    """``values`` rounded to ``digits`` decimals of their largest magnitude (the policies'
+    figures: float32 noise of the evaluation stays below the rounding)."""
+    values = np.asarray(values, dtype=float)
+    finite = np.abs(values[np.isfinite(values)])
+    if not finite.size or finite.max() == 0:
+        return values + 0.0
+    scale = 10.0 ** math.floor(math.log10(finite.max()))
+    return np.round(values / scale, digits) * scale + 0.0
+
+
+def _digest(*parts: Any) -> str:
+    """A digest of ``parts``: bytes, text, numpy arrays, ``Path`` (the file's bytes, or its
+    absence) and JSON-like nests of them."""
+    digest = hashlib.sha256()
+
+    def add(part: Any) -> None:
+        if isinstance(part, bytes):
+            digest.update(b"b%d:" % len(part) + part)
+        elif isinstance(part, np.ndarray):
+            digest.update(f"a{part.dtype.str}{part.shape}:".encode())
+            digest.update(np.ascontiguousarray(part).tobytes())
+        elif isinstance(part, Path):
+            add(part.read_bytes() if part.is_file() else "missing file")
+        elif isinstance(part, dict):
+            digest.update(b"d%d:" % len(part))
+            for key in sorted(part, key=str):
+                add(str(key))
+                add(part[key])
+        elif isinstance(part, list | tuple):
+            digest.update(b"l%d:" % len(part))
+            for item in part:
+                add(item)
+        else:
+            add(json.dumps(part).encode())
+
+    for part in parts:
+        add(part)
+    return digest.hexdigest()[:16]
+
+
+def _source_files(*packages: str) -> dict[str, Path]:
+    """The ``.py`` files of ``packages``, by path relative to their package's parent."""
+    files = {}
+    for name in packages:
+        spec = importlib.util.find_spec(name)
+        for folder in spec.submodule_search_locations or () if spec else ():
+            root = Path(folder)
+            for path in sorted(root.rglob("*.py")):
+                files[str(path.relative_to(root.parent))] = path
+    return files
+
+
+def _folder_files(folder: Path) -> dict[str, Path]:
+    """The files under ``folder`` by relative path (empty when it does not exist)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return {}
+    return {str(p.relative_to(folder)): p for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _versions(*distributions: str) -> dict[str, str]:
+    out = {}
+    for name in distributions:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "absent"
+    return out
+
+
+def _file_digest(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    except OSError:
+        return None
+
+
+class FigureRecord:
+    """The figures of one output folder and the record of their inputs (``.inputs.json``).
+
+    :meth:`make` draws a figure only when the digest of its inputs or the digest of its file
+    differs from the record; :attr:`drawn` lists the figures drawn, :attr:`written` the files
+    whose bytes changed.
+    """
+
+    def __init__(self, folder: Path):
+        self.folder = Path(folder)
+        self.path = self.folder / MANIFEST_NAME
+        try:
+            self.entries: dict[str, dict[str, Any]] = json.loads(self.path.read_text())
+        except (OSError, ValueError):
+            self.entries = {}
+        if not isinstance(self.entries, dict):
+            self.entries = {}
+        self.drawn: list[str] = []
+        self.written: list[Path] = []
+        self._common = [Path(__file__), _versions("matplotlib", "numpy")]
+
+    def make(self, name: str, inputs: Sequence[Any], draw: Callable[[Path], Path | None]) -> None:
+        """Draw ``name`` with ``draw(path)`` unless its inputs and file match the record.
+
+        ``inputs``: everything the figure shows beyond this module's code (see :func:`_digest`);
+        ``draw`` may return None (nothing to draw), which is recorded too.
+        """
+        path = self.folder / name
+        digest = _digest(*self._common, *inputs)
+        before = _file_digest(path)
+        entry = self.entries.get(name) or {}
+        if "png" in entry and entry.get("inputs") == digest and entry["png"] in (None, before):
+            return  # drawn from these inputs (or nothing to draw), and the file is that drawing
+        self.drawn.append(name)
+        made = draw(path)
+        after = _file_digest(path) if made is not None else None
+        if made is not None and after != before:
+            self.written.append(path)
+        self.entries[name] = {"inputs": digest, "png": after}
+
+    def save(self) -> bool:
+        """Write the record where it changed; whether it did."""
+        return write_if_changed(self.path, json_text(self.entries))
+
+
+def build_report(
+    results: Sequence[dict[str, Any]],
+    jobs,
+    out_dir: Path,
+    readme: Path | None = None,
+    model_root: Path | None = None,
+) -> list[Path]:
+    """Tables and figures (a)-(h) of the benchmark from its job results; returns the files
+    whose content changed (the rest are left alone, their modification times included).
+
+    ``readme``: the file whose results block (between :data:`README_MARKERS`) receives the
+    summary table; by default ``README.md`` in the folder above ``out_dir``. A file without
+    the markers is left alone. ``model_root``: the folder of the shipped PPO policies
+    (default ``agents.paths.MODELS_DIR``).
+    """
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
-    from agents.training import MODELS_DIR
+    if model_root is None:
+        from agents.paths import MODELS_DIR
 
-    model_root = MODELS_DIR
-    paths = list(write_tables(results, out_dir).values())
-    paths.append(figure_seed(figures / "seed_min_jerk.png"))
-    try:
-        profiles = cost_order_profiles(model_root)
-    except (FileNotFoundError, ValueError):  # a model that does not load is reported elsewhere
-        profiles = {}
-    paths.append(figure_orders(figures / "speed_profiles_by_order.png", profiles))
+        model_root = MODELS_DIR
+    model_root = Path(model_root)
+    written = []
+    for key, text in _table_texts(results).items():
+        if write_if_changed(out_dir / TABLE_FILES[key], text):
+            written.append(out_dir / TABLE_FILES[key])
+    readme = out_dir.parent / "README.md" if readme is None else Path(readme)
+    if update_readme(readme, summary_table(results)):
+        written.append(readme)
+
+    record = FigureRecord(figures)
+    analytic = _source_files("envs")["envs/analytic.py"]
+    record.make("seed_min_jerk.png", [analytic], figure_seed)
+    # the policies' figures evaluate them: their inputs are the policy files and the code
+    policy_code = [_source_files("envs", "agents"), _versions("torch", "stable-baselines3")]
+
+    def orders(path: Path) -> Path:
+        try:
+            profiles = cost_order_profiles(model_root)
+        except (FileNotFoundError, ValueError):  # a model that does not load is reported elsewhere
+            profiles = {}
+        drawn = {
+            order: (_round_relative(times, 6), _round_relative(speed, 4))
+            for order, (times, speed) in profiles.items()
+        }
+        return figure_orders(path, drawn)
+
+    order_files = {o: _folder_files(f) for o, f in _order_folders(model_root).items()}
+    record.make("speed_profiles_by_order.png", [analytic, order_files, *policy_code], orders)
+
     trajectories = _load_trajectories(jobs, out_dir)
     for task, by_agent in trajectories.items():
         name = task.split("/")[-1]
-        made = figure_agents(name, by_agent, figures / f"agents_{name}.png")
-        if made:
-            paths.append(made)
+        shown = {
+            a: drawn_trajectories(tr, slice(0, 1))
+            for a, tr in by_agent.items()
+            if a in ("ppo", "min_jerk", "feedback") and tr
+        }
+        record.make(
+            f"agents_{name}.png",
+            [name, shown],
+            lambda path, name=name, shown=shown: figure_agents(name, shown, path),
+        )
     variants = {
-        t.split("/")[-1]: a for t, a in trajectories.items() if "Jump" in t or "Perturbed" in t
+        t.split("/")[-1]: {a: drawn_trajectories(tr, slice(0, 1)) for a, tr in by.items() if tr}
+        for t, by in trajectories.items()
+        if "Jump" in t or "Perturbed" in t
     }
-    made = figure_responses(variants, figures / "responses.png")
-    if made:
-        paths.append(made)
-    arm = trajectories.get("MinJerk/ArmReach-v0", {})
-    made = figure_arm(
-        {a: {k: v[:8] for k, v in tr.items()} for a, tr in arm.items()},
-        figures / "arm_centre_out.png",
+    record.make("responses.png", [variants], lambda path: figure_responses(variants, path))
+    arm = {
+        a: drawn_trajectories(tr, slice(0, 8))
+        for a, tr in trajectories.get("MinJerk/ArmReach-v0", {}).items()
+        if tr
+    }
+    arm_model = _source_files("envs")["envs/arm_model.py"]
+    record.make("arm_centre_out.png", [arm, arm_model], lambda path: figure_arm(arm, path))
+    record.make("summary.png", [summary_bars(results)], lambda path: figure_summary(results, path))
+    curves = {
+        folder.name: [folder / n for n in ("curve.csv", "training_curve.csv")]
+        for folder in sorted(model_root.glob("*"))
+    }
+    record.make(
+        "learning_curves.png", [curves], lambda path: figure_learning_curves(model_root, path)
     )
-    if made:
-        paths.append(made)
-    paths.append(figure_summary(results, figures / "summary.png"))
-    made = figure_learning_curves(model_root, figures / "learning_curves.png")
-    if made:
-        paths.append(made)
-    try:
-        schedules = gain_schedules(model_root)
-    except (FileNotFoundError, ValueError):  # a model that does not load is reported elsewhere
-        schedules = {}
-    made = figure_gains(schedules, figures / "learned_gains.png")
-    if made:
-        paths.append(made)
-    return paths
+
+    def gains(path: Path) -> Path | None:
+        try:
+            schedules = gain_schedules(model_root)
+        except (FileNotFoundError, ValueError):  # a model that does not load is reported elsewhere
+            schedules = {}
+        drawn = {
+            name: {**item, **{k: _round_relative(item[k], 4) for k in ("t", "learned", "optimal")}}
+            for name, item in schedules.items()
+        }
+        return figure_gains(drawn, path)
+
+    gain_files = {f.name: _folder_files(f) for f in sorted(model_root.glob("PointReach*"))}
+    record.make("learned_gains.png", [gain_files, *policy_code], gains)
+    if record.save():
+        written.append(record.path)
+    return written + record.written
