@@ -1,7 +1,8 @@
 """Baseline agents of the arm tasks: ``min_jerk``, ``feedback``, ``informed`` and ``zero``.
 
 They drive the real arm from observations and the model file alone (never the environment's
-state). Each control step follows one pipeline (SCIENCE.md sections 1, 3 and 5):
+state). Each control step follows one pipeline (docs/science.md#minimum-jerk-movement,
+docs/science.md#the-hoff-arbib-feedback-law, docs/science.md#the-two-joint-arm):
 
 1. plan the hand in Cartesian space: the straight minimum-jerk reach (``min_jerk``, planned once
    from the first observation) or the discrete stable Hoff-Arbib law re-planned from the
@@ -134,7 +135,8 @@ class MinJerkAgent(ArmAgent):
     x(t) = x_i + (x_f - x_i)(10 s^3 - 15 s^4 + 6 s^5) from the observed hand position to the
     observed target over the episode's duration, maps it to joints (inverse kinematics) and
     torques (inverse dynamics) at every control step, and then plays it back, tracking its joint
-    path with feedback. It is the seed's feed-forward controller: it does not see target jumps.
+    path with feedback. It is the feed-forward controller that Hoff & Arbib (1993) turned into
+    feedback (docs/science.md#the-hoff-arbib-feedback-law): it does not see target jumps.
     """
 
     name = "min_jerk"

@@ -1,6 +1,7 @@
 """Feedback controllers of the analytic core: Hoff & Arbib's law and its exact discrete form.
 
-Continuous time (the seed, after Hoff & Arbib 1993): with time to go D = t_f - t,
+Continuous time (Hoff & Arbib 1993, docs/science.md#the-hoff-arbib-feedback-law): with time to
+go D = t_f - t,
 
     jerk = 60/D^3 (x_f - x) - 36/D^2 v - 9/D a,
 
@@ -8,10 +9,10 @@ the initial jerk of the quintic re-planned from the current state to rest at x_f
 
 Discrete time: a controller that holds its jerk over control steps of length h cannot use the
 continuous gains to the end: a small error a few steps before the end yields a huge jerk and a
-miss (SCIENCE.md section 3). :func:`replanning_control` instead solves, at every step, the exact
-discrete problem (the least sum of u_k^2 h over the remaining steps that lands exactly at rest
-on the goal) and applies its first input. Its gains tend to (60, 36, 9) as h/D -> 0 and it
-lands on the goal to round-off.
+miss (docs/science.md#in-discrete-time). :func:`replanning_control` instead solves, at every
+step, the exact discrete problem (the least sum of u_k^2 h over the remaining steps that lands
+exactly at rest on the goal) and applies its first input. Its gains tend to (60, 36, 9) as
+h/D -> 0 and it lands on the goal to round-off.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ __all__ = [
 
 
 def hoff_arbib_jerk(x, v, a, goal, time_to_go) -> np.ndarray:
-    """The seed's control law: jerk = 60/D^3 (goal - x) - 36/D^2 v - 9/D a (m/s^3).
+    """Hoff & Arbib's control law: jerk = 60/D^3 (goal - x) - 36/D^2 v - 9/D a (m/s^3).
 
     Args broadcast: x, goal (m), v (m/s), a (m/s^2), time_to_go D (s, > 0).
     """
@@ -48,7 +49,7 @@ def hoff_arbib_jerk(x, v, a, goal, time_to_go) -> np.ndarray:
 
 
 def hoff_arbib_system(time_to_go) -> tuple[np.ndarray, np.ndarray]:
-    """The seed's closed loop q' = A q + B x_f with q = (x, v, a).
+    """Hoff & Arbib's closed loop q' = A q + B x_f with q = (x, v, a).
 
     A = [[0, 1, 0], [0, 0, 1], [-60/D^3, -36/D^2, -9/D]], B = [0, 0, 60/D^3]^T.
 

@@ -4,7 +4,8 @@ Episode i of an evaluation with seed S is reset with seed S + i, so every agent 
 the same episodes (the same starts, targets, jumps and pushes), whatever it does in them. The
 metrics are the environment's own ``info["metrics"]`` at the episode end (see envs.metrics);
 the trajectories are its ``info["trajectory"]``, stacked and NaN padded in the layout of
-DESIGN.md: ``t`` (E, T), ``pos``, ``vel``, ``acc``, ``jerk``, ``target`` (E, T, dim).
+docs/tasks.md#evaluation-files: ``t`` (E, T), ``pos``, ``vel``, ``acc``, ``jerk``, ``target``
+(E, T, dim).
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ class EvaluationResult:
         return summarise(self.episodes)
 
     def to_json(self) -> dict[str, Any]:
-        """The results JSON of DESIGN.md: env, agent, seed, episodes, summary (and env_kwargs)."""
+        """The results JSON of docs/tasks.md#evaluation-files: env, agent, seed, episodes,
+        summary (and env_kwargs)."""
         return {
             "env": self.env_id,
             "env_kwargs": self.env_kwargs,

@@ -113,8 +113,9 @@ class MinJerkAgent(PointAgent):
 
     The plan is the exact minimum of the cost over the episode's N steps of held input that
     lands at rest on the target (the discrete form of the minimum-jerk quintic: with N = 50 its
-    cost is 1.002 J*). It is the seed's feed-forward controller: it does not see later target
-    jumps or pushes.
+    cost is 1.002 J*). It is the feed-forward controller that Hoff & Arbib (1993) turned into
+    feedback (docs/science.md#the-hoff-arbib-feedback-law): it does not see later target jumps
+    or pushes.
     """
 
     name = "min_jerk"

@@ -11,7 +11,8 @@ duration per movement). Time arrays ``t`` of shape ``T`` give results of shape
 ``T + batch``.
 
 References: Hogan 1984; Flash & Hogan 1985 (minimum jerk); Richardson & Flash 2002 (minimum
-n-th derivative); Hoff & Arbib 1993 (the re-planned quintic); ../shared/SCIENCE.md.
+n-th derivative); Hoff & Arbib 1993 (the re-planned quintic); the derivations are in
+docs/science.md.
 """
 
 from __future__ import annotations
@@ -206,7 +207,8 @@ def min_jerk_cost(amplitude, duration) -> np.ndarray:
     """J* = integral of jerk^2 dt of the minimum-jerk reach = 720 A^2 / D^5 (m^2/s^5).
 
     It is a lower bound for every trajectory that starts and ends at rest with these end
-    points and duration. The seed's H is half of it. 0.10 m in 0.5 s gives 230.4.
+    points and duration. Hogan (1984) writes the cost with a factor 1/2 in front, half of this.
+    0.10 m in 0.5 s gives 230.4 (Hogan's example, docs/science.md#hogans-example).
     """
     return min_derivative_cost(3, amplitude, duration)
 
@@ -312,7 +314,7 @@ def discrete_min_jerk_cost(amplitude, duration, steps: int) -> np.ndarray:
     """J_N = 720 A^2/D^5 * N^4 / ((N^2 - 1)(N^2 - 4)), N >= 3 steps of piecewise-constant jerk.
 
     The smallest jerk cost a controller that holds the jerk over each of N equal steps can
-    achieve on a rest-to-rest reach (SCIENCE.md section 4): 1.008054 J* at N = 25,
+    achieve on a rest-to-rest reach (docs/science.md#the-discrete-limit): 1.008054 J* at N = 25,
     1.002003 J* at N = 50.
     """
     count = _checks.integer("steps", steps, 3)
@@ -366,12 +368,13 @@ class QuinticPlan:
 def quintic_to_rest(x0, v0, a0, goal, duration) -> QuinticPlan:
     """The minimum-jerk quintic from (x0, v0, a0) to (goal, 0, 0) in ``duration`` seconds.
 
-    With tau = t/D (the seed's general-initial-condition solution, Hoff & Arbib):
+    With tau = t/D (the general-initial-condition solution of Hoff & Arbib 1993,
+    docs/science.md#the-hoff-arbib-feedback-law):
     a0' = x0, a1 = D v0, a2 = D^2 a0 / 2,
     a3 = -3/2 D^2 a0 - 6 D v0 + 10 (goal - x0),
     a4 =  3/2 D^2 a0 + 8 D v0 - 15 (goal - x0),
     a5 = -1/2 D^2 a0 - 3 D v0 +  6 (goal - x0).
-    The seed's example, 0 -> 10 (cm) in 0.5 s from rest, gives a3, a4, a5 = 800, -2400, 1920
+    Hogan's example, 0 -> 10 (cm) in 0.5 s from rest, gives a3, a4, a5 = 800, -2400, 1920
     in powers of t (s), i.e. 100, -150, 60 in powers of tau.
 
     Args: positions in m, v0 in m/s, a0 in m/s^2 (broadcasting arrays), duration D > 0 (s).

@@ -2,9 +2,9 @@
 
 The physical model is ``envs/assets/arm26.xml`` (MuJoCo); this module holds its constants and
 the closed-form two-link formulas that the arm environment and the analytic controllers use
-(SCIENCE.md section 5; Nijhof & Kouwenhoven 2000). ``tests/test_arm_model.py`` checks that
-every constant here equals what MuJoCo compiles from the XML, and that the formulas agree with
-MuJoCo's own kinematics (``mj_kinematics``, ``mj_jacSite``) and inverse dynamics
+(docs/science.md#the-two-joint-arm; Nijhof & Kouwenhoven 2000). ``tests/test_arm_model.py``
+checks that every constant here equals what MuJoCo compiles from the XML, and that the formulas
+agree with MuJoCo's own kinematics (``mj_kinematics``, ``mj_jacSite``) and inverse dynamics
 (``mj_inverse``).
 
 Conventions: the arm moves in the x-y plane with the shoulder at the origin. ``q = (q1, q2)``
@@ -74,8 +74,8 @@ __all__ = [
 #: The MJCF model; shipped as package data (``envs/assets/*.xml``).
 ASSET_PATH = Path(__file__).resolve().parent / "assets" / "arm26.xml"
 
-# Segment table (SCIENCE.md section 5). COM is measured from the proximal joint along the
-# segment; inertias are about the segment's centre of mass and the z-axis.
+# Segment table (docs/science.md#the-two-joint-arm). COM is measured from the proximal joint
+# along the segment; inertias are about the segment's centre of mass and the z-axis.
 UPPER_ARM_LENGTH = 0.309  # l1 (m)
 FOREARM_LENGTH = 0.333  # l2 (m)
 UPPER_ARM_MASS = 1.82  # m1 (kg)

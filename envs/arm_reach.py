@@ -1,4 +1,7 @@
-"""Two-joint arm reaching in MuJoCo, scored by the jerk of the hand (SCIENCE.md sections 4-5).
+"""Two-joint arm reaching in MuJoCo, scored by the jerk of the hand.
+
+Jerk is measured on the hand at every physics step (docs/science.md#measuring-jerk,
+docs/science.md#the-two-joint-arm).
 
 The arm is ``envs/assets/arm26.xml`` (constants and closed-form kinematics and dynamics in
 :mod:`envs.arm_model`); the reward terms, their weights and the episode draws are those of every
@@ -1503,7 +1506,7 @@ _M11 = (
 # Margin on the bound of how far a joint can move in a control step (the bound is exact for the
 # continuous dynamics; the margin covers the integrator's error, ~1e-9 relative).
 _REACH_SAFETY = 1.2
-#: Peak over mean speed of the minimum-jerk reach, 15/8 (SCIENCE.md section 2).
+#: Peak over mean speed of the minimum-jerk reach, 15/8 (docs/science.md#the-order-n-family).
 _PEAK_SPEED_RATIO = peak_to_mean_speed_ratio(3)
 #: The info key of the jerk term (the terms are named as in every task of the suite).
 _JERK_TERM = reward_term_names(3)[0]

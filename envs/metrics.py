@@ -6,7 +6,7 @@ Units are SI (metres, seconds); ``A`` is the amplitude ``|target - start|`` and 
 movement duration.
 
 Smoothness metrics (Balasubramanian et al. 2012, J NeuroEng Rehabil 9:47, and 2015,
-J NeuroEng Rehabil 12:112; ../shared/SCIENCE.md section 6), computed as the public reference
+J NeuroEng Rehabil 12:112; docs/science.md#smoothness-metrics), computed as the public reference
 implementation siva82kb/smoothness does, so values compare with the literature:
 
 * :func:`sparc`, the spectral arc length of a speed profile (dimensionless, <= 0; closer to 0
@@ -353,7 +353,7 @@ def movement_metrics(
           NaN if the last recorded sample is outside;
         * ``peak_speed``: max |vel| over the movement window (m/s);
         * ``peak_speed_ratio``: peak_speed / (A / D), the peak-to-mean speed ratio (1.875 for
-          minimum jerk, SCIENCE.md section 2); NaN where A = 0;
+          minimum jerk, docs/science.md#the-order-n-family); NaN where A = 0;
         * ``max_path_deviation``: max distance of pos from the straight start-target line
           over the movement window (m); 0 in 1-D; the distance from ``start`` where A = 0;
         * ``ldlj``, ``sparc``: :func:`ldlj` and :func:`sparc` of |vel| over the window,

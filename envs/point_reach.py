@@ -703,7 +703,7 @@ class PointReachEnv(gym.Env):
     a distance drawn uniformly in ``amplitude_range`` in a uniformly drawn direction; the
     duration is drawn uniformly (in whole control steps) from ``duration_range``.
     ``reset(options={"start": ..., "target": ..., "duration": ...})`` fixes any of them
-    (metres, seconds), e.g. the seed's example ``{"start": [0.0], "target": [0.1],
+    (metres, seconds), e.g. Hogan's example ``{"start": [0.0], "target": [0.1],
     "duration": 0.5}`` in 1-D.
 
     ## Episode End

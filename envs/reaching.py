@@ -1,6 +1,6 @@
 """What every reaching task of the suite shares: reward terms, episode draws, tolerances.
 
-The point-mass and arm environments score a reach the same way (SCIENCE.md sections 1-4, 8):
+The point-mass and arm environments score a reach the same way (docs/science.md#the-reward):
 
 - ``reward_<cost>`` = -cost_weight * (integral of |d^n x/dt^n|^2 over the step) / J_n, with
   J_n = C_n A^2 / D^(2n-1) the episode's analytic optimum (n = 3: 720 A^2/D^5), so an optimal
@@ -12,9 +12,9 @@ The point-mass and arm environments score a reach the same way (SCIENCE.md secti
   Phi = 0 at the end of the episode: a potential difference (Ng et al. 1999), so the shaping
   adds the constant -Phi(s_0) to every undiscounted return and leaves the optimal policy
   unchanged while it gives PPO a dense signal (a terminal penalty alone does not train,
-  SCIENCE.md section 8). The invariance holds for gamma = 1, the discount these fixed-horizon
-  tasks are meant for (the shipped PPO recipe uses it); with gamma < 1 the term favours
-  closing the distance early.
+  docs/science.md#the-progress-term). The invariance holds for gamma = 1, the discount these
+  fixed-horizon tasks are meant for (the shipped PPO recipe uses it); with gamma < 1 the term
+  favours closing the distance early.
 """
 
 from __future__ import annotations

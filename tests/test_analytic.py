@@ -1,4 +1,4 @@
-"""Oracles for the analytic core (SCIENCE.md sections 1, 2 and 4; the seed text).
+"""Oracles for the analytic core (docs/science.md, and Hogan's example there).
 
 Tolerances: exact rational algebra evaluated in float64 is checked to ~1e-12 relative (a few
 hundred ulps of the largest term); quadrature with scipy's adaptive quad to 1e-9 relative.
@@ -29,13 +29,13 @@ from envs.analytic import (
 EXACT = 1e-12  # float64 evaluation of exact polynomial identities
 QUADRATURE = 1e-9  # scipy quad on smooth polynomials
 
-# The seed's example: 0 -> 10 cm in 0.5 s (x in cm).
+# Hogan's example: 0 -> 10 cm in 0.5 s (x in cm).
 SEED_START, SEED_GOAL, SEED_DURATION = 0.0, 10.0, 0.5
 
 
 def test_seed_coefficients_800_2400_1920():
     plan = quintic_to_rest(SEED_START, 0.0, 0.0, SEED_GOAL, SEED_DURATION)
-    # The plan is in tau = t/D; the seed's a_k multiply t^k, so divide by D^k.
+    # The plan is in tau = t/D; the a_k of Hogan's example multiply t^k, so divide by D^k.
     per_second = plan.coefficients.ravel() / SEED_DURATION ** np.arange(6)
     np.testing.assert_allclose(per_second, [0, 0, 0, 800, -2400, 1920], rtol=EXACT, atol=EXACT)
 

@@ -1,6 +1,7 @@
 """Baselines that drive the real MuJoCo arm: agents/arm_baselines.py through agents.make.
 
-Bars (the issue's, SCIENCE.md sections 1-3): on the 8 centre-out targets (10 cm, 0.5 s) the
+Bars (stricter than the trained policies' bars of docs/training.md#bars; the minimum-jerk reach
+and the Hoff-Arbib law are in docs/science.md): on the 8 centre-out targets (10 cm, 0.5 s) the
 ``min_jerk`` agent ends within 1 mm of the target, keeps its hand within 2 mm of the straight
 line, has a peak/mean speed ratio within 0.03 of 1.875 and a jerk cost within 10% above
 720 A^2/D^5 (measured: 0.013 mm, 0.002 mm, 1.8748, 1.0004 J*). After a target jump the
@@ -72,7 +73,7 @@ def test_min_jerk_centre_out_bars(centre_out, index):
     assert metrics["endpoint_error"] < 1e-3  # m
     assert metrics["max_path_deviation"] < 2e-3  # m
     assert abs(metrics["peak_speed_ratio"] - 1.875) < 0.03
-    assert 1.0 <= metrics["jerk_ratio"] < 1.10  # J* is a lower bound (SCIENCE.md section 1)
+    assert 1.0 <= metrics["jerk_ratio"] < 1.10  # docs/science.md#j-is-a-lower-bound
     assert metrics["amplitude"] == pytest.approx(0.1) and metrics["success"] == 1.0
 
 

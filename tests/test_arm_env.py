@@ -1,7 +1,8 @@
 """The MuJoCo arm reaching suite: envs/arm_reach.py and its registration.
 
 Oracles: the arm's closed-form kinematics (envs/arm_model.py), an independent MuJoCo replay of
-the jerk measurement, and the analytic minimum-jerk cost 720 A^2/D^5 (SCIENCE.md section 1).
+the jerk measurement, and the analytic minimum-jerk cost 720 A^2/D^5
+(docs/science.md#the-cost-720-a2d5).
 
 Tolerances:
 - ``EXACT`` 1e-12: one quantity computed two ways in float64 (a few ulps of O(1) numbers).
@@ -403,7 +404,7 @@ def test_measured_jerk_cost_of_an_imposed_minimum_jerk_reach(step):
     The command is refreshed every physics step (control step = physics step h) so that the
     filter lands exactly on the planned activation at every step; the hand then follows the
     straight minimum-jerk path up to O(h^2), and the measured cost tends to 720 A^2/D^5
-    (SCIENCE.md section 1: 230.4 m^2/s^5 for 0.1 m in 0.5 s) at second order in h.
+    (docs/science.md#the-cost-720-a2d5: 230.4 m^2/s^5 for 0.1 m in 0.5 s) at second order in h.
     """
     cost = _imposed_reach_cost(step)
     optimum = float(min_jerk_cost(AMPLITUDE, REACH_DURATION))

@@ -1,4 +1,5 @@
-"""Oracles for the two-joint arm (SCIENCE.md section 5): envs/assets/arm26.xml and envs/arm_model.
+"""Oracles for the two-joint arm (docs/science.md#the-two-joint-arm): envs/assets/arm26.xml and
+envs/arm_model.
 
 The XML is checked against the segment table as MuJoCo compiles it; the closed-form
 kinematics and dynamics of ``envs.arm_model`` are checked against MuJoCo's own
@@ -37,7 +38,7 @@ TABLE_MASSES = (1.82, 1.43)  # kg
 TABLE_COMS = (0.135, 0.165)  # m from the proximal joint
 TABLE_INERTIAS = (0.051, 0.057)  # kg m^2 about the COM
 TABLE_RANGES_DEG = ((0.0, 135.0), (0.0, 155.0))
-START_HAND_APPROX = (-0.134, 0.434)  # m (SCIENCE.md section 5)
+START_HAND_APPROX = (-0.134, 0.434)  # m (docs/science.md#the-two-joint-arm)
 
 # Centre-out reach of the benchmark: 10 cm in 0.5 s.
 REACH_DURATION = 0.5

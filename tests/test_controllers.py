@@ -1,4 +1,7 @@
-"""Oracles for the Hoff-Arbib law and its discrete re-planning form (SCIENCE.md sections 3-4)."""
+"""Oracles for the Hoff-Arbib law and its discrete re-planning form.
+
+See docs/science.md#the-hoff-arbib-feedback-law and docs/science.md#in-discrete-time.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Oracles for the episode metrics (envs/metrics.py; SCIENCE.md sections 1, 2 and 6).
+"""Oracles for the episode metrics (envs/metrics.py; docs/science.md).
 
 Tolerances:
 * the public doctests of siva82kb/smoothness print 5 decimals (1e-4 asked) and, in an
@@ -390,7 +390,7 @@ def test_jerk_ratio_of_a_quadrature_cost_is_one():
 
 
 # C_n = (2n-1)! (2n-2)! / ((n-1)!)^2 and r_n = (2n-1)! / ((n-1)!^2 4^(n-1)), written out
-# (SCIENCE.md section 2; C_6 = 11! 10! / 5!^2 = 10059033600).
+# (docs/science.md#the-order-n-family; C_6 = 11! 10! / 5!^2 = 10059033600).
 COST_CONSTANTS = {2: 12, 3: 720, 4: 100800, 5: 25401600, 6: 10059033600}
 PEAK_RATIOS = {2: 1.5, 3: 1.875, 4: 35 / 16, 5: 315 / 128, 6: 693 / 256}
 

@@ -40,7 +40,8 @@ TINY = {
     "init_from": None,
     "critic_warmup": None,
 }
-#: Endpoint-error bars (issue): 1% of the amplitude for the point mass, 5 mm for the arm.
+#: Endpoint-error bars (docs/training.md#bars): 1% of the amplitude for the point mass, 5 mm for
+#: the arm.
 POINT_RELATIVE_ERROR_BAR = 0.01
 ARM_ERROR_BAR_M = 0.005
 

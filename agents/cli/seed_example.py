@@ -1,4 +1,4 @@
-"""Print the seed text's example: the minimum-jerk reach of 10 cm in 0.5 s.
+"""Print Hogan's example: the minimum-jerk reach of 10 cm in 0.5 s (docs/science.md#hogans-example).
 
     python scripts/seed_example.py
     minjerk-seed-example                                    (the same, installed)
@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     amplitude_cm, duration, step = 10.0, 0.5, 0.01
     plan = quintic_to_rest(0.0, 0.0, 0.0, amplitude_cm, duration)
     per_second = plan.coefficients.ravel() / duration ** np.arange(6)
-    print("minimum-jerk reach of 10 cm in 0.5 s (the seed's example)")
+    print("minimum-jerk reach of 10 cm in 0.5 s (Hogan's example)")
     print("x(t) = " + " + ".join(f"{c:g} t^{k}" for k, c in enumerate(per_second) if c) + "  (cm)")
     _, vel, _, _ = min_jerk(0.0, amplitude_cm / 100, duration, np.array([duration / 2]))
     print(f"peak speed      {vel[0]:.4f} m/s  (= 1.875 A/D)")

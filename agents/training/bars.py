@@ -33,8 +33,8 @@ BENCHMARK_SEED = 1_000_000
 POINT_NOMINAL = ("PointReach1D-v0", "PointReach2D-v0", "PointReach3D-v0")
 POINT_VARIANTS = ("PointReach2D-TargetJump-v0", "PointReach2D-Perturbed-v0")
 
-#: Peak/mean speed ratio of the rest-to-rest optimum of order n (SCIENCE.md section 2) and the
-#: human value the seed cites (Flash & Hogan 1985).
+#: Peak/mean speed ratio of the rest-to-rest optimum of order n and the human value
+#: (Flash & Hogan 1985), docs/science.md#the-order-n-family.
 ANALYTIC_PEAK_SPEED_RATIO = {2: 1.5, 3: 1.875, 4: 2.1875}
 HUMAN_PEAK_SPEED_RATIO = 1.75
 
@@ -235,7 +235,8 @@ def bars_table(model_dirs: Sequence[str | os.PathLike]) -> str:
 def cost_order_table(model_dirs: Mapping[int, str | os.PathLike]) -> str:
     """Peak/mean speed ratio of PPO per cost order beside the analytic optimum and humans."""
     lines = [
-        "| cost order n | PPO peak/mean speed (median) | analytic optimum | human (seed) | "
+        "| cost order n | PPO peak/mean speed (median) | analytic optimum | "
+        "human (Flash & Hogan 1985) | "
         "cost ratio to optimum (median) | endpoint error / A (median) |",
         "|---|---|---|---|---|---|",
     ]

@@ -1,6 +1,6 @@
 <!--
   arm26: a planar two-joint arm (MotorNet's arm26 skeleton; Nijhof & Kouwenhoven 2000).
-  Segment table: ../../shared/SCIENCE.md section 5. envs/arm_model.py mirrors every number
+  Segment table: docs/science.md#the-two-joint-arm. envs/arm_model.py mirrors every number
   here as a named constant and tests/test_arm_model.py checks that the two agree.
 
   Frames and angles: the arm moves in the x-y plane, shoulder at the origin, both hinges about
@@ -82,7 +82,7 @@
   </worldbody>
 
   <!--
-    Torque actuators with a first-order activation filter (SCIENCE.md section 5):
+    Torque actuators with a first-order activation filter (docs/science.md#the-two-joint-arm):
       tau_act d(act)/dt = ctrl - act,   joint torque = gear * gainprm * act,
     with tau_act = 0.04 s (dynprm), ctrl clipped to [-1, 1]. The filter makes the torque, hence
     the hand acceleration, continuous when ctrl jumps at control steps, so jerk stays finite.
