@@ -119,9 +119,15 @@ def is_current(job: Job, out_dir: str | Path) -> bool:
     return recorded == job.identity()
 
 
+#: Parts of ``agents`` that do not decide a job's result (the command lines, the report drawn
+#: from the results, training): left out of the code digest, so editing them reruns no job.
+NOT_IN_CODE_DIGEST = ("agents/cli/", "agents/training/", "agents/report.py")
+
+
 def code_digest(modules: Iterable[str]) -> str:
     """SHA-256 (first 16 hex digits) of the source files of the packages ``modules`` belong
-    to (``envs`` and ``agents`` for the suite; a user's module for their tasks)."""
+    to (``envs`` and ``agents`` for the suite, less ``NOT_IN_CODE_DIGEST``; a user's module for
+    their tasks)."""
     digest = hashlib.sha256()
     for name in sorted(set(modules)):
         module = sys.modules.get(name) or importlib.import_module(name)
@@ -131,6 +137,9 @@ def code_digest(modules: Iterable[str]) -> str:
         origin = Path(origin)
         files = sorted(origin.parent.rglob("*.py")) if origin.name == "__init__.py" else [origin]
         for path in files:
+            relative = f"{name}/{path.relative_to(origin.parent).as_posix()}"
+            if relative.startswith(NOT_IN_CODE_DIGEST):
+                continue
             digest.update(str(path.relative_to(origin.parent)).encode())
             digest.update(path.read_bytes())
     return digest.hexdigest()[:16]

@@ -265,6 +265,27 @@ def test_a_job_is_its_task_agent_seed_episodes_and_code_not_the_imported_modules
         sys.modules.pop("my_tasks", None)
 
 
+def test_the_report_and_command_lines_are_not_in_the_code_digest(monkeypatch):
+    from pathlib import Path
+
+    from agents.benchmark import code_digest
+
+    before = code_digest(["agents"])
+    read = Path.read_bytes
+
+    def edited(names):
+        def read_bytes(path):
+            data = read(path)
+            return data + b"# edited" if path.as_posix().endswith(names) else data
+
+        return read_bytes
+
+    monkeypatch.setattr(Path, "read_bytes", edited(("agents/report.py", "agents/cli/train.py")))
+    assert code_digest(["agents"]) == before
+    monkeypatch.setattr(Path, "read_bytes", edited(("agents/registry.py",)))
+    assert code_digest(["agents"]) != before
+
+
 def test_jobs_are_named_by_their_fields():
     job = Job("MinJerk/PointReach2D-v0", "feedback", 3, 10)
     assert job.stem == "PointReach2D-v0__feedback__s3__n10"
