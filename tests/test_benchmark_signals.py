@@ -23,6 +23,10 @@ run_jobs(jobs, {out!r}, workers=2, progress=False)
 """
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _children(pid: int) -> list[int]:
     found = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout
     return [int(child) for child in found.split()]
@@ -41,6 +45,9 @@ def _start(tmp_path: Path) -> tuple[subprocess.Popen, list[int]]:
     process = subprocess.Popen(
         [sys.executable, "-c", code],
         start_new_session=True,
+        # A shell without job control starts background commands with SIGINT ignored, and a
+        # child inherits that; a terminal's Ctrl-C reaches a foreground command with it.
+        preexec_fn=_default_sigint,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,

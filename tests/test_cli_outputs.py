@@ -86,7 +86,13 @@ def test_benchmark_ctrl_c_exits_130_with_one_line(tmp_path):
     command += ["--envs", "MinJerk/ArmReach-v0", "--agents", "feedback", "min_jerk"]
     command += ["--out", str(tmp_path), "--no-progress"]
     process = subprocess.Popen(
-        command, start_new_session=True, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+        command,
+        start_new_session=True,
+        # as from a terminal: SIGINT not ignored, whatever this process inherited
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+        stderr=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
     )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list((tmp_path).glob(".benchmark.lock")):
