@@ -22,14 +22,13 @@ import math
 import os
 import sys
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import lru_cache, partial
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.envs.registration import EnvSpec
 
 from envs import _checks
 from envs import arm_model as am
@@ -37,6 +36,7 @@ from envs.analytic import peak_to_mean_speed_ratio
 from envs.metrics import metric_keys, movement_metrics
 from envs.reaching import (
     SPEED_TOLERANCE,
+    HorizonSpec,
     LazyDict,
     RewardWeights,
     cost_normaliser,
@@ -537,7 +537,7 @@ class EpisodeTrajectory(LazyDict):
 # --------------------------------------------------------------------------------------------
 
 
-class ArmReachEnv(gym.Env):
+class ArmReachEnv(HorizonSpec, gym.Env):
     """Reach with the hand of a two-joint arm (MuJoCo) along a straight minimum-jerk path.
 
     ## Description
@@ -672,7 +672,6 @@ class ArmReachEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
-    _spec: EnvSpec | None = None
 
     def __init__(
         self,
@@ -799,20 +798,6 @@ class ArmReachEnv(gym.Env):
         """Control steps of the longest episode (movement plus hold): the horizon."""
         return self.config.max_steps
 
-    @property
-    def spec(self) -> EnvSpec | None:
-        """The ``EnvSpec`` that ``gym.make`` set, with ``max_episode_steps`` the horizon.
-
-        ``gym.make`` sets a spec without ``max_episode_steps`` and puts a ``TimeLimit`` above
-        the env only when given ``max_episode_steps`` (whose spec then reports that limit).
-        """
-        return self._spec
-
-    @spec.setter
-    def spec(self, value: EnvSpec | None) -> None:
-        if value is not None and value.max_episode_steps is None:
-            value = replace(value, max_episode_steps=self.max_episode_steps)
-        self._spec = value
 
     # ---- copies ------------------------------------------------------------------------------
 

@@ -10,14 +10,13 @@ from __future__ import annotations
 import math
 import os
 import sys
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import lru_cache, partial
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.envs.registration import EnvSpec
 
 from envs import _checks
 from envs.analytic import chain_integrator, derivative_name, min_derivative_shape
@@ -25,6 +24,7 @@ from envs.metrics import metric_keys, movement_metrics
 from envs.reaching import (
     POSITION_TOLERANCE,
     SPEED_TOLERANCE,
+    HorizonSpec,
     LazyDict,
     RewardWeights,
     cost_normaliser,
@@ -650,7 +650,7 @@ class PointReachBatch:
         return EpisodeMetrics(self.config, arguments, (np.asarray(index), self.copies))
 
 
-class PointReachEnv(gym.Env):
+class PointReachEnv(HorizonSpec, gym.Env):
     """Reach a target with a point in 1-3 D whose n-th position derivative is the action.
 
     ## Description
@@ -762,7 +762,6 @@ class PointReachEnv(gym.Env):
 
     #: ``render_fps`` is 1 / control_step (100 by default) on each instance.
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
-    _spec: EnvSpec | None = None
 
     def __init__(
         self,
@@ -857,20 +856,6 @@ class PointReachEnv(gym.Env):
         """Control steps of the longest episode (``duration_range`` max): the horizon."""
         return self.config.max_steps
 
-    @property
-    def spec(self) -> EnvSpec | None:
-        """The ``EnvSpec`` that ``gym.make`` set, with ``max_episode_steps`` the horizon.
-
-        ``gym.make`` sets a spec without ``max_episode_steps`` and puts a ``TimeLimit`` above
-        the env only when given ``max_episode_steps`` (whose spec then reports that limit).
-        """
-        return self._spec
-
-    @spec.setter
-    def spec(self, value: EnvSpec | None) -> None:
-        if value is not None and value.max_episode_steps is None:
-            value = replace(value, max_episode_steps=self.max_episode_steps)
-        self._spec = value
 
     @property
     def control_step(self) -> float:

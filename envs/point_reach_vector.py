@@ -8,22 +8,20 @@ seeded with ``s + i``, exactly as a :class:`envs.point_reach.PointReachEnv` rese
 
 from __future__ import annotations
 
-from dataclasses import replace
 from numbers import Integral
 from typing import Any
 
 import numpy as np
-from gymnasium.envs.registration import EnvSpec
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from envs import _checks
 from envs.point_reach import PointReachBatch, PointReachEnv
-from envs.reaching import DRAWS_PER_EPISODE
+from envs.reaching import DRAWS_PER_EPISODE, HorizonSpec
 
 
-class PointReachVectorEnv(VectorEnv):
+class PointReachVectorEnv(HorizonSpec, VectorEnv):
     """``num_envs`` copies of :class:`envs.point_reach.PointReachEnv` stepped as one batch.
 
     Args:
@@ -48,7 +46,6 @@ class PointReachVectorEnv(VectorEnv):
     The environment pickles and deep-copies; the copy continues every copy's episode.
     """
 
-    _spec: EnvSpec | None = None
 
     def __init__(
         self,
@@ -98,16 +95,6 @@ class PointReachVectorEnv(VectorEnv):
         """Control steps of the longest episode (``duration_range`` max): the horizon."""
         return self.config.max_steps
 
-    @property
-    def spec(self) -> EnvSpec | None:
-        """The ``EnvSpec`` that ``gym.make_vec`` set, with ``max_episode_steps`` the horizon."""
-        return self._spec
-
-    @spec.setter
-    def spec(self, value: EnvSpec | None) -> None:
-        if value is not None and value.max_episode_steps is None:
-            value = replace(value, max_episode_steps=self.max_episode_steps)
-        self._spec = value
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
         if seed is not None:

@@ -20,6 +20,7 @@ The point-mass and arm environments score a reach the same way (docs/science.md#
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -278,3 +279,26 @@ def jump_shift_moments(jump_angle_range_deg: tuple[float, float]) -> tuple[float
         mean_cos = (np.sin(hi) - np.sin(lo)) / (hi - lo)
         mean_cos2 = 0.5 + (np.sin(2 * hi) - np.sin(2 * lo)) / (4 * (hi - lo))
     return float(mean_cos - 1.0), float(mean_cos2 - 2 * mean_cos + 1.0), float(1.0 - mean_cos2)
+
+
+class HorizonSpec:
+    """Mixin of the suite's environments: ``spec`` as ``gym.make``/``gym.make_vec`` set it,
+    with ``max_episode_steps`` filled in by the environment's ``max_episode_steps`` (its
+    horizon, the longest episode its configuration allows).
+
+    ``gym.make`` sets a spec without ``max_episode_steps`` (the ids register no limit) and puts
+    a ``TimeLimit`` above the env only when given ``max_episode_steps``, whose spec then reports
+    that limit.
+    """
+
+    _spec = None
+
+    @property
+    def spec(self):
+        return self._spec
+
+    @spec.setter
+    def spec(self, value) -> None:
+        if value is not None and value.max_episode_steps is None:
+            value = dataclasses.replace(value, max_episode_steps=self.max_episode_steps)
+        self._spec = value
