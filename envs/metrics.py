@@ -30,6 +30,9 @@ mixed lengths cost at most one FFT per power of two) takes 5-8 ms, :func:`ldlj` 
 
 from __future__ import annotations
 
+import functools
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -262,24 +265,30 @@ def ldlj(speed: ArrayLike, sample_rate: ArrayLike) -> float | FloatArray:
 
 
 def metric_keys(order: int = 3) -> tuple[str, ...]:
-    """The keys of the dict :func:`movement_metrics` returns, in order."""
-    name = DERIVATIVE_NAMES[_checks.order(order)]
-    return (
-        f"{name}_cost",
-        f"{name}_ratio",
-        "endpoint_error",
-        "terminal_speed",
-        "success",
-        "movement_time",
-        "peak_speed",
-        "peak_speed_ratio",
-        "max_path_deviation",
-        "ldlj",
-        "sparc",
-        "amplitude",
-        "duration",
-        "return",
+    """The keys of the dict :func:`movement_metrics` returns, in order.
+
+    They are read off that dict for a fixed one-episode input (once per order), so they are
+    the keys its metric groups write.
+    """
+    return _keys_of_order(_checks.order(order))
+
+
+@functools.cache
+def _keys_of_order(n: int) -> tuple[str, ...]:
+    pos = np.array([[[0.0], [1.0]]])  # one 1-D episode of two samples, 0 -> 1 m in 1 s
+    metrics = movement_metrics(
+        np.array([[0.0, 1.0]]),
+        pos,
+        np.zeros_like(pos),
+        pos[:, 0],
+        pos[:, 1],
+        np.ones(1),
+        np.zeros(1),
+        order=n,
+        position_tolerance=0.0,
+        speed_tolerance=0.0,
     )
+    return tuple(metrics)
 
 
 def _per_episode(name: str, value: ArrayLike, episodes: int, *, nonnegative: bool) -> FloatArray:
@@ -298,6 +307,192 @@ def _float_array(name: str, value: ArrayLike) -> FloatArray:
         return np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as error:
         raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from error
+
+
+def _trajectories(
+    t: ArrayLike, pos: ArrayLike, vel: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``t`` (E, T), ``pos`` and ``vel`` (E, T, dim) as float64, shapes checked (not values)."""
+    time = _float_array("t", t)
+    if time.ndim != 2:
+        raise ValueError(f"t must have shape (E, T), got shape {time.shape}")
+    episodes, steps = time.shape
+    if steps < 1:
+        raise ValueError("t must hold at least one sample (the start state) per episode")
+    position = _float_array("pos", pos)
+    velocity = _float_array("vel", vel)
+    if position.ndim != 3 or position.shape[:2] != (episodes, steps):
+        raise ValueError(f"pos must have shape ({episodes}, {steps}, dim), got {position.shape}")
+    dim = position.shape[2]
+    if not 1 <= dim <= 3:
+        raise ValueError(f"pos must have dim in 1..3 on its last axis, got {dim}")
+    _checks.same_shape("vel", velocity, "pos", position)
+    return time, position, velocity
+
+
+def _endpoints(
+    start: ArrayLike, target: ArrayLike, duration: ArrayLike, episodes: int, dim: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``start``, ``target`` (E, dim) and ``duration`` (E,), checked finite (``duration`` > 0)."""
+    origin = _checks.finite_array("start", start)
+    goal = _checks.finite_array("target", target)
+    if origin.shape != (episodes, dim):
+        raise ValueError(f"start must have shape ({episodes}, {dim}), got {origin.shape}")
+    _checks.same_shape("target", goal, "start", origin)
+    period = _checks.positive_array("duration", duration)
+    if period.shape != (episodes,):
+        raise ValueError(f"duration must have shape ({episodes},), got {period.shape}")
+    return origin, goal, period
+
+
+def _episode_returns(returns: ArrayLike | None, episodes: int) -> FloatArray:
+    """A copy of ``returns`` (E,), or NaN for each episode where it is None."""
+    if returns is None:
+        return np.full(episodes, np.nan)
+    episode_return = _float_array("returns", returns).copy()
+    if episode_return.shape != (episodes,):
+        raise ValueError(f"returns must have shape ({episodes},), got {episode_return.shape}")
+    return episode_return
+
+
+class _Episodes(NamedTuple):
+    """Validated episodes, each cut to its recorded samples and its movement window."""
+
+    time: FloatArray  #: (E, T) ``t`` as given
+    pos: FloatArray  #: (E, T, dim) position, 0 after the recorded samples
+    vel: FloatArray  #: (E, T, dim) velocity, 0 after the recorded samples
+    recorded: np.ndarray  #: (E,) number of recorded samples (the common finite prefix)
+    kept: np.ndarray  #: (E, T) True at the recorded samples
+    window: np.ndarray  #: (E, T) True in the movement window (recorded, t <= D + slack)
+    window_length: np.ndarray  #: (E,) samples in the window (>= 1)
+    window_speed: FloatArray  #: (E, T) |vel| in the window, 0 outside it
+    start: FloatArray  #: (E, dim)
+    target: FloatArray  #: (E, dim)
+    amplitude: FloatArray  #: (E,) |target - start|
+    duration: FloatArray  #: (E,) D
+
+
+def _episodes(
+    time: FloatArray,
+    position: FloatArray,
+    velocity: FloatArray,
+    origin: FloatArray,
+    goal: FloatArray,
+    period: FloatArray,
+) -> _Episodes:
+    """Each episode's recorded samples (the common finite prefix of t, pos, vel) and window."""
+    episodes, steps = time.shape
+    for label, first in (("t", time[:, 0]), ("pos", position[:, 0]), ("vel", velocity[:, 0])):
+        if not np.all(np.isfinite(first)):
+            raise ValueError(f"{label} must be finite at the first sample (the start state)")
+    if np.any(np.abs(time[:, 0]) > TIME_SLACK):
+        raise ValueError("t must be the time since movement onset: t[:, 0] must be 0")
+    finite = (
+        np.isfinite(time) & np.isfinite(position).all(axis=2) & np.isfinite(velocity).all(axis=2)
+    )
+    recorded = np.where(finite.all(axis=1), steps, np.argmin(finite, axis=1))
+    kept = np.arange(steps)[None, :] < recorded[:, None]
+    if steps > 1:
+        with np.errstate(invalid="ignore"):
+            if np.any(kept[:, 1:] & ~(np.diff(time, axis=1) > 0)):
+                raise ValueError("t must be strictly increasing along each episode")
+    clean_pos = np.where(kept[:, :, None], position, 0.0)
+    clean_vel = np.where(kept[:, :, None], velocity, 0.0)
+    # The movement window: samples with t <= D; its last one is the end of the movement.
+    window = np.where(kept, time, np.inf) <= period[:, None] + TIME_SLACK
+    speed = np.linalg.norm(clean_vel, axis=2)
+    return _Episodes(
+        time=time,
+        pos=clean_pos,
+        vel=clean_vel,
+        recorded=recorded,
+        kept=kept,
+        window=window,
+        window_length=window.sum(axis=1),  # >= 1 because t[:, 0] = 0 < D
+        window_speed=np.where(window, speed, 0.0),
+        start=origin,
+        target=goal,
+        amplitude=np.linalg.norm(goal - origin, axis=1),
+        duration=period,
+    )
+
+
+# Metric groups: each returns its keys, in the order movement_metrics lists them.
+
+
+def _cost_metrics(n: int, cost: FloatArray, ep: _Episodes) -> dict[str, FloatArray]:
+    """``{name}_cost`` and ``{name}_ratio`` (cost / J_n, NaN where A = 0)."""
+    name = DERIVATIVE_NAMES[n]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        optimum = min_derivative_cost(n, ep.amplitude, ep.duration)
+        ratio = np.where(ep.amplitude > 0, cost / optimum, np.nan)
+    return {f"{name}_cost": cost, f"{name}_ratio": ratio}
+
+
+def _endpoint_metrics(
+    ep: _Episodes, position_tol: FloatArray, speed_tol: FloatArray
+) -> dict[str, FloatArray]:
+    """``endpoint_error``, ``terminal_speed`` at the window's last sample, and ``success``."""
+    rows = np.arange(ep.time.shape[0])
+    end = ep.window_length - 1
+    error = np.linalg.norm(ep.pos[rows, end] - ep.target, axis=1)
+    terminal = np.linalg.norm(ep.vel[rows, end], axis=1)
+    success = ((error <= position_tol) & (terminal <= speed_tol)).astype(np.float64)
+    return {"endpoint_error": error, "terminal_speed": terminal, "success": success}
+
+
+def _timing_metrics(ep: _Episodes, position_tol: FloatArray) -> dict[str, FloatArray]:
+    """``movement_time``: the first sample after the last one outside the tolerance."""
+    episodes, steps = ep.time.shape
+    distance = np.linalg.norm(ep.pos - ep.target[:, None, :], axis=2)
+    outside = ep.kept & (distance > position_tol[:, None])
+    last_outside = np.where(
+        outside.any(axis=1), steps - 1 - np.argmax(outside[:, ::-1], axis=1), -1
+    )
+    settle = last_outside + 1
+    settled = settle < ep.recorded
+    at = ep.time[np.arange(episodes), np.minimum(settle, steps - 1)]
+    return {"movement_time": np.where(settled, at, np.nan)}
+
+
+def _speed_metrics(ep: _Episodes) -> dict[str, FloatArray]:
+    """``peak_speed`` over the window and ``peak_speed_ratio`` (to A / D; NaN where A = 0)."""
+    peak_speed = ep.window_speed.max(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(ep.amplitude > 0, peak_speed * ep.duration / ep.amplitude, np.nan)
+    return {"peak_speed": peak_speed, "peak_speed_ratio": ratio}
+
+
+def _path_metrics(ep: _Episodes) -> dict[str, FloatArray]:
+    """``max_path_deviation`` from the straight start-target line over the window."""
+    episodes, _, dim = ep.pos.shape
+    if dim == 1:
+        return {"max_path_deviation": np.zeros(episodes)}
+    moving = ep.amplitude > 0
+    delta = ep.target - ep.start
+    unit = np.where(moving[:, None], delta / np.where(moving, ep.amplitude, 1.0)[:, None], 0.0)
+    relative = ep.pos - ep.start[:, None, :]
+    along = np.einsum("etd,ed->et", relative, unit)
+    perpendicular = relative - along[:, :, None] * unit[:, None, :]
+    offset = np.linalg.norm(perpendicular, axis=2)
+    return {"max_path_deviation": np.where(ep.window, offset, 0.0).max(axis=1)}
+
+
+def _smoothness_metrics(ep: _Episodes) -> dict[str, FloatArray]:
+    """``ldlj`` and ``sparc`` of the window's speed at sample rate 1 / (t[1] - t[0])."""
+    episodes, steps = ep.time.shape
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if steps > 1:
+            rate = np.where(ep.recorded >= 2, 1.0 / (ep.time[:, 1] - ep.time[:, 0]), np.nan)
+        else:
+            rate = np.full(episodes, np.nan)
+    has_rate = np.isfinite(rate)
+    smooth_rate = np.where(has_rate, rate, 1.0)
+    smooth_length = np.where(has_rate, ep.window_length, 0)  # 0: undefined (NaN)
+    return {
+        "ldlj": _ldlj_rows(ep.window_speed, smooth_length, smooth_rate),
+        "sparc": _sparc_rows(ep.window_speed, smooth_length, smooth_rate, 4, 10.0, 0.05),
+    }
 
 
 def movement_metrics(
@@ -362,28 +557,9 @@ def movement_metrics(
         * ``return``: a copy of ``returns``, or NaN.
     """
     n = _checks.order(order)
-    time = _float_array("t", t)
-    if time.ndim != 2:
-        raise ValueError(f"t must have shape (E, T), got shape {time.shape}")
-    episodes, steps = time.shape
-    if steps < 1:
-        raise ValueError("t must hold at least one sample (the start state) per episode")
-    position = _float_array("pos", pos)
-    velocity = _float_array("vel", vel)
-    if position.ndim != 3 or position.shape[:2] != (episodes, steps):
-        raise ValueError(f"pos must have shape ({episodes}, {steps}, dim), got {position.shape}")
-    dim = position.shape[2]
-    if not 1 <= dim <= 3:
-        raise ValueError(f"pos must have dim in 1..3 on its last axis, got {dim}")
-    _checks.same_shape("vel", velocity, "pos", position)
-    origin = _checks.finite_array("start", start)
-    goal = _checks.finite_array("target", target)
-    if origin.shape != (episodes, dim):
-        raise ValueError(f"start must have shape ({episodes}, {dim}), got {origin.shape}")
-    _checks.same_shape("target", goal, "start", origin)
-    period = _checks.positive_array("duration", duration)
-    if period.shape != (episodes,):
-        raise ValueError(f"duration must have shape ({episodes},), got {period.shape}")
+    time, position, velocity = _trajectories(t, pos, vel)
+    episodes, _, dim = position.shape
+    origin, goal, period = _endpoints(start, target, duration, episodes, dim)
     integral = _per_episode("cost", cost, episodes, nonnegative=True)
     if np.ndim(cost) != 1:
         raise ValueError(f"cost must have shape ({episodes},), got {np.shape(cost)}")
@@ -391,100 +567,17 @@ def movement_metrics(
         "position_tolerance", position_tolerance, episodes, nonnegative=True
     )
     speed_tol = _per_episode("speed_tolerance", speed_tolerance, episodes, nonnegative=True)
-    if returns is None:
-        episode_return = np.full(episodes, np.nan)
-    else:
-        episode_return = _float_array("returns", returns).copy()
-        if episode_return.shape != (episodes,):
-            raise ValueError(f"returns must have shape ({episodes},), got {episode_return.shape}")
-
-    # Each episode's samples: the common finite prefix of t, pos and vel.
-    for label, first in (("t", time[:, 0]), ("pos", position[:, 0]), ("vel", velocity[:, 0])):
-        if not np.all(np.isfinite(first)):
-            raise ValueError(f"{label} must be finite at the first sample (the start state)")
-    if np.any(np.abs(time[:, 0]) > TIME_SLACK):
-        raise ValueError("t must be the time since movement onset: t[:, 0] must be 0")
-    finite = (
-        np.isfinite(time) & np.isfinite(position).all(axis=2) & np.isfinite(velocity).all(axis=2)
-    )
-    recorded = np.where(finite.all(axis=1), steps, np.argmin(finite, axis=1))
-    index = np.arange(steps)[None, :]
-    kept = index < recorded[:, None]
-    if steps > 1:
-        both = kept[:, 1:]
-        with np.errstate(invalid="ignore"):
-            if np.any(both & ~(np.diff(time, axis=1) > 0)):
-                raise ValueError("t must be strictly increasing along each episode")
-    clean_time = np.where(kept, time, np.inf)
-    clean_pos = np.where(kept[:, :, None], position, 0.0)
-    clean_vel = np.where(kept[:, :, None], velocity, 0.0)
-
-    # The movement window: samples with t <= D; its last one is the end of the movement.
-    window = clean_time <= period[:, None] + TIME_SLACK
-    window_length = window.sum(axis=1)  # >= 1 because t[:, 0] = 0 < D
-    end = window_length - 1
-    rows = np.arange(episodes)
-
-    delta = goal - origin
-    amplitude = np.linalg.norm(delta, axis=1)
-    error = np.linalg.norm(clean_pos[rows, end] - goal, axis=1)
-    terminal = np.linalg.norm(clean_vel[rows, end], axis=1)
-    success = ((error <= position_tol) & (terminal <= speed_tol)).astype(np.float64)
-
-    # Settling: the first sample after the last one outside the tolerance.
-    distance = np.linalg.norm(clean_pos - goal[:, None, :], axis=2)
-    outside = kept & (distance > position_tol[:, None])
-    last_outside = np.where(
-        outside.any(axis=1), steps - 1 - np.argmax(outside[:, ::-1], axis=1), -1
-    )
-    settle = last_outside + 1
-    settled = settle < recorded
-    movement_time = np.where(settled, time[rows, np.minimum(settle, steps - 1)], np.nan)
-
-    speed = np.linalg.norm(clean_vel, axis=2)
-    window_speed = np.where(window, speed, 0.0)
-    peak_speed = window_speed.max(axis=1)
-
-    if dim == 1:
-        deviation = np.zeros(episodes)
-    else:
-        moving = amplitude > 0
-        unit = np.where(moving[:, None], delta / np.where(moving, amplitude, 1.0)[:, None], 0.0)
-        relative = clean_pos - origin[:, None, :]
-        along = np.einsum("etd,ed->et", relative, unit)
-        perpendicular = relative - along[:, :, None] * unit[:, None, :]
-        offset = np.linalg.norm(perpendicular, axis=2)
-        deviation = np.where(window, offset, 0.0).max(axis=1)
-
-    with np.errstate(divide="ignore", invalid="ignore"):
-        optimum = min_derivative_cost(n, amplitude, period)
-        ratio = np.where(amplitude > 0, integral / optimum, np.nan)
-        peak_ratio = np.where(amplitude > 0, peak_speed * period / amplitude, np.nan)
-        if steps > 1:
-            rate = np.where(recorded >= 2, 1.0 / (time[:, 1] - time[:, 0]), np.nan)
-        else:
-            rate = np.full(episodes, np.nan)
-    has_rate = np.isfinite(rate)
-    smooth_rate = np.where(has_rate, rate, 1.0)
-    smooth_length = np.where(has_rate, window_length, 0)
-    log_jerk = _ldlj_rows(window_speed, smooth_length, smooth_rate)
-    spectral = _sparc_rows(window_speed, smooth_length, smooth_rate, 4, 10.0, 0.05)
-
-    values = (
-        integral,
-        ratio,
-        error,
-        terminal,
-        success,
-        movement_time,
-        peak_speed,
-        peak_ratio,
-        deviation,
-        log_jerk,
-        spectral,
-        amplitude,
-        period.copy(),
-        episode_return,
-    )
-    keys = metric_keys(n)
-    return {key: np.asarray(value, dtype=np.float64) for key, value in zip(keys, values)}
+    episode_return = _episode_returns(returns, episodes)
+    ep = _episodes(time, position, velocity, origin, goal, period)
+    metrics = {
+        **_cost_metrics(n, integral, ep),
+        **_endpoint_metrics(ep, position_tol, speed_tol),
+        **_timing_metrics(ep, position_tol),
+        **_speed_metrics(ep),
+        **_path_metrics(ep),
+        **_smoothness_metrics(ep),
+        "amplitude": ep.amplitude,
+        "duration": period.copy(),
+        "return": episode_return,
+    }
+    return {key: np.asarray(value, dtype=np.float64) for key, value in metrics.items()}

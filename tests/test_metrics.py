@@ -772,3 +772,161 @@ def test_movement_metrics_bad_input_names_the_parameter(changes, name):
 def test_good_inputs_are_accepted():
     m = movement_metrics(**_good_inputs())
     assert m["success"][0] == 1.0 and np.isnan(m["return"][0])
+
+
+# --------------------------------------------------------------------------------------------
+# Keys and frozen values
+# --------------------------------------------------------------------------------------------
+
+#: The keys of movement_metrics for order 3, in the order the environments list them
+#: (envs.point_reach/arm_reach.episode_metric_keys append their own after these).
+JERK_KEYS = (
+    "jerk_cost",
+    "jerk_ratio",
+    "endpoint_error",
+    "terminal_speed",
+    "success",
+    "movement_time",
+    "peak_speed",
+    "peak_speed_ratio",
+    "max_path_deviation",
+    "ldlj",
+    "sparc",
+    "amplitude",
+    "duration",
+    "return",
+)
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 6])
+def test_metric_keys_are_the_keys_movement_metrics_returns_in_order(n):
+    name = ("acceleration", "jerk", "snap", "crackle", "pop")[n - 2]
+    expected = tuple(key.replace("jerk", name) for key in JERK_KEYS)
+    assert metric_keys(n) == expected
+    m = movement_metrics(**_with(order=n))
+    assert tuple(m) == expected
+    assert all(value.dtype == np.float64 and value.shape == (1,) for value in m.values())
+
+
+def test_metric_keys_checks_the_order():
+    assert metric_keys() == JERK_KEYS
+    for bad in (1, 7, 3.0):
+        with pytest.raises(ValueError, match="order"):
+            metric_keys(bad)
+
+
+# Three 2-D episodes on a 10 ms grid: a noisy minimum-jerk reach held after D = 0.05 s that
+# settles at 0.05 s; one cut after 5 samples (NaN padded; t one sample longer than pos and vel);
+# one of zero amplitude. Positions and velocities are rounded decimals; the expected values
+# are those of movement_metrics at the commit that split it into metric groups (and before),
+# written with repr, so they round-trip exactly.
+NAN = np.nan
+FROZEN_T = np.array(
+    [
+        [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07],
+        [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, NAN, NAN],
+        [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07],
+    ]
+)
+FROZEN_POS = np.array(
+    [
+        [
+            [0.0, 0.0],
+            [0.0031, 0.0011],
+            [0.0158, 0.0062],
+            [0.0342, 0.0136],
+            [0.0473, 0.0185],
+            [0.0503, 0.02],
+            [0.0501, 0.02],
+            [0.0499, 0.0201],
+        ],
+        [
+            [0.02, -0.01],
+            [0.0184, -0.0083],
+            [0.0096, 0.0007],
+            [-0.005, 0.0148],
+            [-0.0194, 0.0296],
+            [NAN, NAN],
+            [NAN, NAN],
+            [NAN, NAN],
+        ],
+        [
+            [0.03, 0.03],
+            [0.0301, 0.03],
+            [0.0301, 0.0299],
+            [0.0302, 0.0301],
+            [0.03, 0.0301],
+            [0.0303, 0.0304],
+            [0.0297, 0.0302],
+            [0.0301, 0.03],
+        ],
+    ]
+)
+FROZEN_VEL = np.array(
+    [
+        [
+            [0.0, 0.0],
+            [0.765, 0.321],
+            [1.711, 0.661],
+            [1.736, 0.678],
+            [0.73, 0.291],
+            [-0.009, -0.024],
+            [-0.03, 0.001],
+            [0.018, -0.005],
+        ],
+        [
+            [0.0, 0.0],
+            [-0.455, 0.499],
+            [-1.222, 1.243],
+            [-1.543, 1.536],
+            [-1.222, 1.247],
+            [NAN, NAN],
+            [NAN, NAN],
+            [NAN, NAN],
+        ],
+        [
+            [0.0, 0.0],
+            [-0.025, 0.011],
+            [0.026, -0.032],
+            [-0.006, -0.026],
+            [0.005, 0.03],
+            [0.04, -0.036],
+            [-0.011, 0.014],
+            [0.032, 0.008],
+        ],
+    ]
+)
+FROZEN_EXPECTED = {
+    "jerk_cost": [9.5, 20.25, 0.5],
+    "jerk_ratio": [1.4218151340996165e-06, 4.3739999999999974e-06, NAN],
+    "endpoint_error": [0.0002999999999999947, 0.014849915824677255, 9.99999999999994e-05],
+    "terminal_speed": [0.025632011235952594, 1.7459361385801029, 0.0304138126514911],
+    "success": [1.0, 0.0, 1.0],
+    "movement_time": [0.05, NAN, 0.0],
+    "peak_speed": [1.863700619734833, 2.1771874058059404, 0.0412310562561766],
+    "peak_speed_ratio": [1.7304025842122044, 1.8474047742711932, NAN],
+    "max_path_deviation": [0.00038996021017180846, 0.00021213203435596297, 0.0002236067977499807],
+    "ldlj": [-4.966770659379609, -3.538018356222179, -4.578205815260578],
+    "sparc": [-1.013485546126914, -1.0150035027017457, -1.0232980428367786],
+    "amplitude": [0.05385164807134505, 0.07071067811865477, 0.0],
+    "duration": [0.05, 0.06, 0.04],
+    "return": [-1.5, -2.25, 0.0],
+}
+
+
+def test_movement_metrics_of_a_frozen_input_are_bit_identical():
+    m = movement_metrics(
+        FROZEN_T,
+        FROZEN_POS,
+        FROZEN_VEL,
+        np.array([[0.0, 0.0], [0.02, -0.01], [0.03, 0.03]]),
+        np.array([[0.05, 0.02], [-0.03, 0.04], [0.03, 0.03]]),
+        np.array([0.05, 0.06, 0.04]),
+        np.array([9.5, 20.25, 0.5]),
+        position_tolerance=np.array([2e-3, 2e-3, 1e-3]),
+        speed_tolerance=0.1,
+        returns=np.array([-1.5, -2.25, 0.0]),
+    )
+    assert tuple(m) == tuple(FROZEN_EXPECTED)
+    for key, expected in FROZEN_EXPECTED.items():
+        assert np.array_equal(m[key], np.array(expected), equal_nan=True), key
