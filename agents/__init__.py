@@ -16,18 +16,31 @@ from agents.controllers import (
     replanning_gains,
     replanning_jerk,
 )
-from agents.registry import AGENT_NAMES, Agent, agents_for, make
+from agents.registry import (
+    AGENT_NAMES,
+    Agent,
+    AgentSpec,
+    agent_names,
+    agents_for,
+    make,
+    register,
+    unregister,
+)
 
 __all__ = [
     "AGENT_NAMES",
     "Agent",
+    "AgentSpec",
+    "agent_names",
     "agents_for",
     "discrete_min_derivative_plan",
     "discrete_min_jerk_plan",
     "hoff_arbib_jerk",
     "hoff_arbib_system",
     "make",
+    "register",
     "replanning_control",
     "replanning_gains",
     "replanning_jerk",
+    "unregister",
 ]

@@ -1,14 +1,21 @@
-"""``agents.make(name, env)``: one entry point for every agent of the suite."""
+"""``agents.make(name, env)``: one entry point for every agent of the suite.
+
+The registry is the one list of the agents: each :class:`AgentSpec` names an agent, the tasks
+it applies to (task families, or a predicate of the task's configuration), how it is built,
+its colour in the report's figures and a short description. Its order is the report's order.
+:func:`register` adds an agent and :func:`unregister` removes it.
+"""
 
 from __future__ import annotations
 
+import importlib
+import sys
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
-
-#: Every agent name of the suite, in report order.
-AGENT_NAMES = ("optimal", "informed", "feedback", "min_jerk", "ppo", "zero")
 
 
 @runtime_checkable
@@ -24,12 +31,13 @@ class Agent(Protocol):
     ) -> tuple[np.ndarray, Any]: ...
 
 
-def _task_config(env: Any) -> Any:
-    """The published configuration of a task: from an env instance, a vector env or an id."""
+def task_config(env: Any, **kwargs: Any) -> Any:
+    """The published configuration of a task: from an env instance, a vector env or an id
+    (``gym.make(env, **kwargs)``); for a task outside the suite's families, its action space."""
     if isinstance(env, str):
         import envs  # noqa: F401  (registers the suite)
 
-        made = gym.make(env)
+        made = gym.make(env, **kwargs)
         try:
             return getattr(made.unwrapped, "config", None) or _ActionSpaceOnly(made.action_space)
         finally:
@@ -51,6 +59,37 @@ class _ActionSpaceOnly:
         self.action_space = action_space
 
 
+def is_variant(config: Any) -> bool:
+    """Whether a task's configuration jumps the target or pushes the effector mid-reach."""
+    return bool(getattr(config, "target_jump", False) or getattr(config, "perturbation", False))
+
+
+def task_family(config: Any) -> str | None:
+    """``point`` or ``arm``: the suite's family of a task's configuration; None for others."""
+    from envs.point_reach import PointReachConfig
+
+    if isinstance(config, PointReachConfig):
+        return "point"
+    # an ArmReachConfig exists only once its module is loaded; importing it here would not
+    # change the answer
+    arm = sys.modules.get("envs.arm_reach")
+    if arm is not None and isinstance(config, arm.ArmReachConfig):
+        return "arm"
+    return None
+
+
+def _has_box_actions(config: Any) -> bool:
+    """Whether the task is a suite family or acts in a Gymnasium ``Box``."""
+    family = task_family(config)
+    return family is not None or isinstance(getattr(config, "action_space", None), gym.spaces.Box)
+
+
+def _load(target: str) -> Any:
+    """``"module:attribute"`` -> the attribute (the module imported on first use)."""
+    module, _, attribute = target.partition(":")
+    return getattr(importlib.import_module(module), attribute)
+
+
 class ZeroActionAgent:
     """``zero`` for any Box-action task: the action that does nothing (zeros)."""
 
@@ -66,54 +105,160 @@ class ZeroActionAgent:
         return np.zeros(batch + self.shape, dtype=self.dtype), state
 
 
-def _family(config: Any) -> str:
-    """``point``, ``arm`` or ``other``: which baselines know how to drive the task."""
-    from envs.point_reach import PointReachConfig
+@dataclass(frozen=True)
+class ByFamily:
+    """Builds an agent from its class for the task's family (``"module:Class"``, given the
+    task's configuration); ``other`` is the class for tasks outside the families."""
 
-    if isinstance(config, PointReachConfig):
-        return "point"
-    if type(config).__name__ == "ArmReachConfig":  # no import: that would load MuJoCo
-        return "arm"
-    return "other"
+    classes: Mapping[str, str]
+    other: str | None = None
+
+    def __call__(self, config: Any, env: Any, **options: Any) -> Agent:
+        target = self.classes.get(task_family(config) or "", self.other)
+        if target is None:
+            raise ValueError(f"no class for the task family of {config!r}")
+        return _load(target)(config, **options)
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """One agent of the suite.
+
+    ``applies_to`` is a set of task families (``point``, ``arm``) or a predicate of the task's
+    configuration (:func:`task_config`); ``build(config, env, **options)`` returns the agent
+    (``options`` only where ``takes_options``); ``colour`` is its Matplotlib colour in the
+    report; ``description`` is one short phrase.
+    """
+
+    name: str
+    applies_to: frozenset[str] | Callable[[Any], bool]
+    build: Callable[..., Agent]
+    colour: str
+    description: str
+    takes_options: bool = False
+
+    def applies(self, config: Any) -> bool:
+        """Whether the agent applies to the task of ``config``."""
+        if callable(self.applies_to):
+            return bool(self.applies_to(config))
+        return task_family(config) in self.applies_to
+
+
+def family_agent(name: str, colour: str, description: str, **classes: str) -> AgentSpec:
+    """An agent with one class per family (``point="module:Class"``): it applies to those."""
+    return AgentSpec(name, frozenset(classes), ByFamily(classes), colour, description)
+
+
+def _build_ppo(config: Any, env: Any, **options: Any) -> Agent:
+    from agents.ppo import PPOAgent
+
+    env_id = env if isinstance(env, str) else getattr(getattr(env, "spec", None), "id", None)
+    return PPOAgent.load(options.pop("model", None), env_id=env_id, **options)
+
+
+_POINT = "agents.point_baselines:"
+_ARM = "agents.arm_baselines:"
+
+#: The suite's agents, in report order.
+_BUILTIN = (
+    family_agent(
+        "optimal", "k", "point mass: the exact optimum of the reward", point=_POINT + "OptimalAgent"
+    ),
+    family_agent(
+        "informed",
+        "tab:purple",
+        "arm: feedback that knows the task's jump and push statistics",
+        arm=_ARM + "InformedAgent",
+    ),
+    family_agent(
+        "feedback",
+        "tab:blue",
+        "minimum-jerk plan re-made from every observation",
+        point=_POINT + "FeedbackAgent",
+        arm=_ARM + "FeedbackAgent",
+    ),
+    family_agent(
+        "min_jerk",
+        "tab:orange",
+        "open-loop minimum-jerk plan from the first observation",
+        point=_POINT + "MinJerkAgent",
+        arm=_ARM + "MinJerkAgent",
+    ),
+    AgentSpec(
+        "ppo",
+        lambda config: True,
+        _build_ppo,
+        "tab:green",
+        "a PPO policy (--model DIR; default: the task's reference policy)",
+        takes_options=True,
+    ),
+    AgentSpec(
+        "zero",
+        _has_box_actions,
+        ByFamily(
+            {"point": _POINT + "ZeroAgent", "arm": _ARM + "ZeroAgent"},
+            other="agents.registry:ZeroActionAgent",
+        ),
+        "tab:gray",
+        "the action that does nothing (any Box-action task)",
+    ),
+)
+
+_AGENTS: dict[str, AgentSpec] = {spec.name: spec for spec in _BUILTIN}
+
+#: The suite's own agent names, in report order (:func:`agent_names` adds registered ones).
+AGENT_NAMES = tuple(_AGENTS)
+
+
+def register(spec: AgentSpec) -> None:
+    """Add ``spec`` after the registered agents; ValueError if its name is taken."""
+    if spec.name in _AGENTS:
+        raise ValueError(f"agent {spec.name!r} is already registered")
+    _AGENTS[spec.name] = spec
+
+
+def unregister(name: str) -> None:
+    """Remove agent ``name`` (KeyError if none); the suite's own agents stay."""
+    if name in AGENT_NAMES:
+        raise ValueError(f"agent {name!r} is one of the suite's own agents")
+    del _AGENTS[name]
+
+
+def agent_names() -> tuple[str, ...]:
+    """Every registered agent name, in report order."""
+    return tuple(_AGENTS)
+
+
+def agent_spec(name: str) -> AgentSpec:
+    """The registry's entry of agent ``name`` (KeyError if none)."""
+    return _AGENTS[name]
+
+
+def agent_colour(name: str, default: str | None = None) -> str | None:
+    """The report's colour of agent ``name``; ``default`` for a name not registered."""
+    spec = _AGENTS.get(name)
+    return spec.colour if spec is not None else default
 
 
 def agents_for(env: Any) -> tuple[str, ...]:
-    """The agent names that apply to a task.
-
-    ``optimal`` is defined for the point mass only, ``informed`` (its counterpart on the
-    variants, ``feedback`` on the plain task) for the arm only; tasks of other families (a
-    user's new environment) get ``zero`` and ``ppo``.
-    """
-    family = _family(_task_config(env))
-    if family == "point":
-        return tuple(n for n in AGENT_NAMES if n != "informed")
-    if family == "arm":
-        return tuple(n for n in AGENT_NAMES if n != "optimal")
-    return ("ppo", "zero")
+    """The agent names that apply to a task (an instance, a vector env or an id), in report
+    order: each agent declares where it applies (:attr:`AgentSpec.applies_to`)."""
+    config = task_config(env)
+    return tuple(name for name, spec in _AGENTS.items() if spec.applies(config))
 
 
 def make(name: str, env: Any, **kwargs: Any) -> Agent:
     """Build agent ``name`` for ``env`` (an instance, a vector env or an id).
 
     ``ppo`` takes ``model=DIR`` (a run folder; by default the task's shipped reference policy).
-    Unknown names raise ``ValueError`` listing the valid ones.
+    A name that is unknown or does not apply to the task raises ``ValueError`` listing the
+    valid ones; options an agent does not take raise ``ValueError``.
     """
-    config = _task_config(env)
-    if name == "ppo":
-        from agents.ppo import PPOAgent
-
-        env_id = env if isinstance(env, str) else getattr(getattr(env, "spec", None), "id", None)
-        return PPOAgent.load(kwargs.pop("model", None), env_id=env_id, **kwargs)
-    family = _family(config)
-    if family == "point":
-        from agents.point_baselines import POINT_AGENTS as table
-    elif family == "arm":
-        from agents.arm_baselines import ARM_AGENTS as table
-    else:
-        table = {"zero": ZeroActionAgent}
-    if name not in table:
-        valid = sorted(set(table) | {"ppo"})
+    config = task_config(env)
+    spec = _AGENTS.get(name)
+    if spec is None or not spec.applies(config):
+        valid = sorted(n for n, s in _AGENTS.items() if s.applies(config))
         raise ValueError(f"agent must be one of {valid}, got {name!r}")
-    if kwargs:
+    if kwargs and not spec.takes_options:
         raise ValueError(f"agent {name!r} takes no options, got {sorted(kwargs)}")
-    return table[name](config)
+    return spec.build(config, env, **kwargs)

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from agents.io import json_text, write_if_changed
+from agents.registry import agent_colour, agent_names, is_variant, task_config
 
 #: Columns of the markdown tables: (metric, header, scale, format).
 TABLE_COLUMNS = (
@@ -56,16 +57,6 @@ TABLE_COLUMNS = (
     ("sparc", "SPARC", 1.0, "{:.3f}"),
     ("return", "return", 1.0, "{:.3f}"),
 )
-AGENT_ORDER = ("optimal", "informed", "feedback", "min_jerk", "ppo", "zero")
-AGENT_COLOURS = {
-    "optimal": "k",
-    "informed": "tab:purple",
-    "feedback": "tab:blue",
-    "min_jerk": "tab:orange",
-    "ppo": "tab:green",
-    "zero": "tab:gray",
-}
-
 # ---- precision --------------------------------------------------------------------------------
 
 #: Significant digits of the statistics in ``benchmark.csv`` and ``benchmark.json``. The PPO
@@ -215,7 +206,7 @@ def _cost_key(summary: dict[str, Any], metric: str) -> str:
 def summary_table(results: Sequence[dict[str, Any]]) -> list[str]:
     """One row per task, one column per agent: jerk / J*, endpoint error (mm) and success."""
     tasks = list(dict.fromkeys(r["env"] for r in results))
-    present = [a for a in AGENT_ORDER if any(r["agent"] == a for r in results)]
+    present = [a for a in agent_names() if any(r["agent"] == a for r in results)]
     lines = [
         "| task | " + " | ".join(present) + " |",
         "|---" * (len(present) + 1) + "|",
@@ -259,9 +250,8 @@ def _table_texts(results: Sequence[dict[str, Any]]) -> dict[str, str]:
     ]
     rows = []
     for task, task_results in by_task.items():
-        task_results.sort(
-            key=lambda r: AGENT_ORDER.index(r["agent"]) if r["agent"] in AGENT_ORDER else 99
-        )
+        order = agent_names()
+        task_results.sort(key=lambda r: order.index(r["agent"]) if r["agent"] in order else 99)
         count = len(task_results[0]["episodes"])
         lines += [f"## {task}", "", f"{count} episodes (seed {task_results[0]['seed']}).", ""]
         lines.append("| agent | " + " | ".join(h for _, h, _, _ in TABLE_COLUMNS) + " |")
@@ -450,7 +440,7 @@ def figure_agents(
         1, 2 if dim >= 2 else 1, figsize=(10 if dim >= 2 else 5, 4), squeeze=False
     )
     for agent, tr in shown.items():
-        colour = AGENT_COLOURS.get(agent)
+        colour = agent_colour(agent)
         axes[0, 0].plot(tr["t"][episode], _speed(tr["vel"][episode]), color=colour, label=agent)
         if dim >= 2:
             axes[0, 1].plot(
@@ -489,7 +479,7 @@ def figure_responses(
     fig, axes = plt.subplots(2, len(tasks), figsize=(5 * len(tasks), 8), squeeze=False)
     for column, (task, by_agent) in enumerate(tasks.items()):
         for agent, tr in by_agent.items():
-            colour = AGENT_COLOURS.get(agent)
+            colour = agent_colour(agent)
             pos = tr["pos"][episode]
             axes[0, column].plot(pos[:, 0] * 100, pos[:, 1] * 100, color=colour, label=agent)
             axes[1, column].plot(
@@ -536,7 +526,7 @@ def figure_arm(by_agent: dict[str, dict[str, np.ndarray]], path: Path) -> Path |
         ax.plot([0, elbow[0], hand[0]], [0, elbow[1], hand[1]], "-o", color="0.6", lw=4, ms=5)
         for e in range(tr["pos"].shape[0]):
             pos = tr["pos"][e]
-            ax.plot(pos[:, 0], pos[:, 1], color=AGENT_COLOURS.get(agent, "k"), lw=1)
+            ax.plot(pos[:, 0], pos[:, 1], color=agent_colour(agent, "k"), lw=1)
             target = tr["target"][e]
             finite = target[np.isfinite(target[:, 0])]
             ax.plot(finite[-1, 0], finite[-1, 1], "r+", ms=8)
@@ -562,7 +552,7 @@ def summary_bars(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
     resolution with ``below`` true; an exact zero is not drawn (log axes).
     """
     tasks = list(dict.fromkeys(r["env"].split("/")[-1] for r in results))
-    agents_present = [a for a in AGENT_ORDER if any(r["agent"] == a for r in results)]
+    agents_present = [a for a in agent_names() if any(r["agent"] == a for r in results)]
     bars: dict[str, dict[str, list[list[Any]]]] = {}
     for metric, scale in (("jerk_ratio", 1.0), ("endpoint_error", 1e3)):
         for agent in agents_present:
@@ -612,8 +602,8 @@ def figure_summary(results: Sequence[dict[str, Any]], path: Path) -> Path:
                     [row[1] for row in chosen],
                     width,
                     yerr=None if below else [row[2] for row in chosen],
-                    color="none" if below else AGENT_COLOURS.get(agent),
-                    edgecolor=AGENT_COLOURS.get(agent) if below else None,
+                    color="none" if below else agent_colour(agent),
+                    edgecolor=agent_colour(agent) if below else None,
                     hatch="///" if below else None,
                     label=None if below else agent,
                 )
@@ -1013,7 +1003,7 @@ def build_report(
     variants = {
         t.split("/")[-1]: {a: drawn_trajectories(tr, slice(0, 1)) for a, tr in by.items() if tr}
         for t, by in trajectories.items()
-        if "Jump" in t or "Perturbed" in t
+        if is_variant(task_config(t))
     }
     record.make("responses.png", [variants], lambda path: figure_responses(variants, path))
     arm = {

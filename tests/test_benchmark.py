@@ -413,3 +413,50 @@ def test_atomic_writes_get_the_usual_permissions(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+class _PointOnlyAgent:
+    """A test agent that applies to the point mass only."""
+
+    def __init__(self, config):
+        self.dim = config.dim
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        observation = np.asarray(observation)
+        return np.zeros(observation.shape[:-1] + (self.dim,)), state
+
+
+@pytest.fixture
+def point_only_agent():
+    name = "test_point_only"
+    agents.register(
+        agents.AgentSpec(
+            name,
+            frozenset({"point"}),
+            lambda config, env: _PointOnlyAgent(config),
+            "tab:cyan",
+            "a point-mass-only agent of the tests",
+        )
+    )
+    yield name
+    agents.unregister(name)
+
+
+def test_an_agent_applies_only_where_it_declares(point_only_agent):
+    point, arm = "MinJerk/PointReach2D-v0", "MinJerk/ArmReach-v0"
+    assert point_only_agent in agents.agents_for(point)
+    assert point_only_agent not in agents.agents_for(arm)
+    assert agents.agents_for(arm) == ("informed", "feedback", "min_jerk", "ppo", "zero")
+    with pytest.raises(ValueError, match="agent must be one of"):
+        agents.make(point_only_agent, arm)
+    jobs = plan_jobs([point, arm], 1, 0, agent_names=[point_only_agent])
+    assert [(job.env_id, job.agent) for job in jobs] == [(point, point_only_agent)]
+    assert isinstance(agents.make(point_only_agent, point), _PointOnlyAgent)
+
+
+def test_unregister_leaves_the_suite_agents(point_only_agent):
+    assert agents.agent_names()[-1] == point_only_agent
+    with pytest.raises(ValueError, match="already registered"):
+        agents.register(agents.registry.agent_spec("zero"))
+    with pytest.raises(ValueError, match="suite's own"):
+        agents.unregister("zero")

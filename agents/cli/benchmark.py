@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         run_jobs,
     )
     from agents.io import check_writable
-    from agents.registry import AGENT_NAMES
+    from agents.registry import agent_names
 
     _cli.check_choice(parser, "launcher", args.launcher, LAUNCHERS)
     try:
@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     for env_id in env_ids:
         _cli.check_choice(parser, "env", env_id, valid_envs)
     for name in args.agents or ():
-        _cli.check_choice(parser, "agent", name, AGENT_NAMES)
+        _cli.check_choice(parser, "agent", name, agent_names())
     episodes = args.episodes or (QUICK_EPISODES if args.quick else DEFAULT_EPISODES)
 
     started = time.perf_counter()

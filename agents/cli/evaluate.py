@@ -26,8 +26,13 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--env", required=True, help="task id, e.g. MinJerk/PointReach2D-v0")
+    from agents.registry import agent_names, agent_spec
+
+    described = "; ".join(f"{n}: {agent_spec(n).description}" for n in agent_names())
     parser.add_argument(
-        "--agent", required=True, help="an agent that applies to --env (a wrong name lists them)"
+        "--agent",
+        required=True,
+        help=f"an agent that applies to --env (a wrong name lists them). {described}",
     )
     parser.add_argument("--model", type=Path, help="ppo: run folder (default: the shipped policy)")
     parser.add_argument("--episodes", type=_cli.positive_int, default=100, help="episodes (>= 1)")

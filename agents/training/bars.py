@@ -20,6 +20,7 @@ import yaml
 
 from agents.paths import CONFIG_FILE, EVALUATION_FILE, TRAINING_FILE, env_name
 from agents.ppo import PPOAgent
+from agents.registry import is_variant, task_config
 from agents.rollouts import baseline_records, run_episodes
 from agents.training.files import write_json
 
@@ -118,12 +119,12 @@ def evaluate_bars(
     """The benchmark numbers of a run folder on ``episodes`` held-out seeded episodes.
 
     Deterministic policy; episodes j = 0..episodes-1 use seed ``seed + j``. For the variants
-    (target jump, perturbation) the ``feedback`` agent runs on the same episodes and the jerk
-    cost is reported as the median per-episode ratio PPO / feedback. ``bars`` holds the bars
-    of the run's task (:func:`bars_for`: the preset's name, else the env id), each with its
-    value, limit and ``pass``; ``all_bars_pass`` is whether every one passes, and null when the
-    task has no bar (``bars`` is then ``{}``: nothing was tested). Writes ``evaluation.json``
-    in ``model_dir`` when ``write``.
+    (a task configuration with ``target_jump`` or ``perturbation``) the ``feedback`` agent
+    runs on the same episodes and the jerk cost is reported as the median per-episode ratio
+    PPO / feedback. ``bars`` holds the bars of the run's task (:func:`bars_for`: the preset's
+    name, else the env id), each with its value, limit and ``pass``; ``all_bars_pass`` is
+    whether every one passes, and null when the task has no bar (``bars`` is then ``{}``:
+    nothing was tested). Writes ``evaluation.json`` in ``model_dir`` when ``write``.
     """
     model_dir = Path(model_dir)
     agent = PPOAgent.load(model_dir)
@@ -142,7 +143,7 @@ def evaluate_bars(
         "summary": summary,
     }
     if compare_feedback is None:
-        compare_feedback = "TargetJump" in env_id or "Perturbed" in env_id
+        compare_feedback = is_variant(task_config(env_id, **env_kwargs))
     if compare_feedback:
         reference = baseline_records("feedback", env_id, episodes, seed, env_kwargs)
         result["feedback"] = _feedback_comparison(records, reference)
