@@ -69,8 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--preset",
         default=None,
-        help="hyperparameter block of hyperparams/ppo.yml (default: the env id); e.g. "
-        "PointReach1D-v0-order2 for the cost-order experiment",
+        help="a block of hyperparams/ppo.yml or a preset of hyperparams/recipes.yml (default: "
+        "the env id); e.g. PointReach1D-v0-order2 for the cost-order experiment",
     )
     parser.add_argument(
         "--hyperparams",
