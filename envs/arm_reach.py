@@ -16,11 +16,7 @@ on Linux and when ``MUJOCO_GL`` is unset, :func:`select_gl_backend` sets ``MUJOC
 
 from __future__ import annotations
 
-import ctypes
-import importlib
 import math
-import os
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache, partial
@@ -30,9 +26,14 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from envs import _checks
+from envs import _checks, arm_render
 from envs import arm_model as am
 from envs.analytic import peak_to_mean_speed_ratio
+from envs.arm_render import (  # noqa: F401  (offscreen_renderer, select_gl_backend: re-exported)
+    _mujoco,
+    offscreen_renderer,
+    select_gl_backend,
+)
 from envs.metrics import metric_keys, movement_metrics
 from envs.reaching import (
     SPEED_TOLERANCE,
@@ -100,79 +101,6 @@ _FOREARM_BODY = "forearm"
 _FOREARM_COM_TO_HAND = am.FOREARM_LENGTH - am.FOREARM_COM
 # Segments of the reachability grid (radii x directions) that checks a target disk.
 _DISK_RADII, _DISK_DIRECTIONS = 16, 144
-
-
-# --------------------------------------------------------------------------------------------
-# MuJoCo import and the headless OpenGL backend
-# --------------------------------------------------------------------------------------------
-
-
-def select_gl_backend() -> str | None:
-    """Set ``MUJOCO_GL`` for headless rendering unless the user or an earlier import decided.
-
-    On Linux, when ``MUJOCO_GL`` is unset and MuJoCo is not imported yet: ``egl`` if libEGL
-    loads, else ``osmesa`` if libOSMesa loads (MuJoCo picks its OpenGL backend once, at import).
-    Returns the value of ``MUJOCO_GL`` afterwards (None if unset).
-    """
-    if "MUJOCO_GL" in os.environ or sys.platform != "linux" or "mujoco" in sys.modules:
-        return os.environ.get("MUJOCO_GL")
-    for backend, library in (("egl", "libEGL.so.1"), ("osmesa", "libOSMesa.so")):
-        try:
-            ctypes.CDLL(library)
-        except OSError:
-            continue
-        os.environ["MUJOCO_GL"] = backend
-        return backend
-    return None
-
-
-def _mujoco():
-    select_gl_backend()
-    import mujoco
-
-    return mujoco
-
-
-def offscreen_renderer(model: mujoco.MjModel, height: int, width: int):
-    """A ``mujoco.Renderer`` that works headless: EGL, else OSMesa, when GLFW has no display.
-
-    MuJoCo picks its OpenGL backend when it is imported (``MUJOCO_GL``). When that is GLFW (no
-    ``MUJOCO_GL``: MuJoCo was imported before this module could set it) and there is no
-    display, the renderer is built with MuJoCo's EGL context instead, then OSMesa's; GLFW is
-    not tried there, because a failed GLFW context leaves the process unable to create any
-    other. Raises ``RuntimeError`` listing every failure.
-    """
-    mujoco = _mujoco()
-    try:
-        from mujoco.rendering.classic import gl_context  # the module Renderer reads (>= 3.3)
-    except ImportError:  # pragma: no cover  (older MuJoCo)
-        from mujoco import gl_context
-
-    chosen = getattr(gl_context, "_MUJOCO_GL", os.environ.get("MUJOCO_GL", "")).lower()
-    display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-    if chosen not in ("", "glfw", "enable", "enabled", "on", "true", "1") or display:
-        try:
-            return mujoco.Renderer(model, height, width)
-        except Exception as error:  # noqa: BLE001  (report the backend's own failure)
-            raise RuntimeError(
-                f"MuJoCo's renderer failed with MUJOCO_GL={chosen!r}: {error}"
-            ) from error
-    failures = []
-    for backend in ("egl", "osmesa"):
-        try:
-            context = importlib.import_module(f"mujoco.{backend}").GLContext
-            default = gl_context.GLContext
-            gl_context.GLContext = context  # Renderer reads it at construction only
-            try:
-                return mujoco.Renderer(model, height, width)
-            finally:
-                gl_context.GLContext = default
-        except Exception as error:  # noqa: BLE001  (any backend failure: try the next one)
-            failures.append(f"{backend}: {error}")
-    raise RuntimeError(
-        "no OpenGL backend can render headless; set MUJOCO_GL=egl (or osmesa) before "
-        "MuJoCo is imported. Tried: " + "; ".join(failures)
-    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -1421,61 +1349,11 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             )
             return None
         if self.render_mode == "rgb_array":
-            if self._renderer is None:
-                self._renderer = offscreen_renderer(self.model, self._height, self._width)
-            renderer = self._renderer
-            renderer.update_scene(self.data, camera="top")
-            self._draw_paths(renderer.scene)
-            return renderer.render()
-        return self._render_human()
-
-    def _render_human(self) -> None:
-        if self._viewer is None:
-            if sys.platform == "linux" and not (
-                os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-            ):
-                raise RuntimeError("render_mode='human' needs a display; use 'rgb_array'")
-            import mujoco.viewer
-
-            self._viewer = mujoco.viewer.launch_passive(
-                self.model, self.data, show_left_ui=False, show_right_ui=False
-            )
-        viewer = self._viewer
-        with viewer.lock():
-            viewer.user_scn.ngeom = 0
-            self._draw_paths(viewer.user_scn)
-        viewer.sync()
-
-    def _draw_paths(self, scene) -> None:
-        """Add the straight start-target line (grey) and the hand's path so far (blue)."""
-        mujoco = self._mujoco
-        if not hasattr(self, "_trajectory"):
-            return  # nothing to draw before the first reset
-        z = 0.03  # above the arm's capsules (radius 0.025) so the path stays visible
-        lines = [((self._start[0], self._start[1]), self._target, 0.002, _GREY)]
-        points = [(row[0], row[1]) for row in self._trajectory]
-        lines += [(a, b, 0.003, _BLUE) for a, b in zip(points, points[1:])]
-        for a, b, width, rgba in lines:
-            if scene.ngeom >= scene.maxgeom:
-                break
-            geom = scene.geoms[scene.ngeom]
-            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, _ZERO3, _ZERO3, _EYE9, rgba)
-            mujoco.mjv_connector(
-                geom,
-                mujoco.mjtGeom.mjGEOM_CAPSULE,
-                width,
-                np.array([a[0], a[1], z]),
-                np.array([b[0], b[1], z]),
-            )
-            scene.ngeom += 1
+            return arm_render.render_rgb(self)
+        return arm_render.render_human(self)
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
+        arm_render.close(self)
 
 
 # Joint-space inertia M(q2) = M0 + M1 cos q2 (kg m^2) of the segment table, as mass_matrix.
@@ -1495,8 +1373,6 @@ _REACH_SAFETY = 1.2
 _PEAK_SPEED_RATIO = peak_to_mean_speed_ratio(3)
 #: The info key of the jerk term (the terms are named as in every task of the suite).
 _JERK_TERM = reward_term_names(3)[0]
-_ZERO3 = np.zeros(3)
-_EYE9 = np.eye(3).ravel()
 #: What ``__init__`` builds from MuJoCo: not copied with the env, rebuilt in a copy.
 _MUJOCO_ATTRIBUTES = frozenset(
     {
@@ -1520,5 +1396,3 @@ _MUJOCO_ATTRIBUTES = frozenset(
         "_viewer",
     }
 )
-_GREY = np.array([0.5, 0.5, 0.5, 0.8], dtype=np.float32)
-_BLUE = np.array([0.1, 0.3, 0.9, 1.0], dtype=np.float32)
