@@ -121,7 +121,7 @@ def is_current(job: Job, out_dir: str | Path) -> bool:
 
 #: Parts of ``agents`` that do not decide a job's result (the command lines, the report drawn
 #: from the results, training): left out of the code digest, so editing them reruns no job.
-NOT_IN_CODE_DIGEST = ("agents/cli/", "agents/training/", "agents/report.py")
+NOT_IN_CODE_DIGEST = ("agents/cli/", "agents/training/", "agents/report/")
 
 
 def code_digest(modules: Iterable[str]) -> str:

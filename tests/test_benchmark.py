@@ -280,7 +280,8 @@ def test_the_report_and_command_lines_are_not_in_the_code_digest(monkeypatch):
 
         return read_bytes
 
-    monkeypatch.setattr(Path, "read_bytes", edited(("agents/report.py", "agents/cli/train.py")))
+    report = ("agents/report/__init__.py", "agents/report/figures.py")
+    monkeypatch.setattr(Path, "read_bytes", edited((*report, "agents/cli/train.py")))
     assert code_digest(["agents"]) == before
     monkeypatch.setattr(Path, "read_bytes", edited(("agents/registry.py",)))
     assert code_digest(["agents"]) != before
