@@ -44,26 +44,25 @@ class ArgumentParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (--help lists the options)\n")
 
 
-def positive_int(text: str) -> int:
-    """An integer >= 1 (an episode count, a number of workers)."""
+def _int_at_least(text: str, low: int, requirement: str) -> int:
+    """``int(text)`` if it is at least ``low``; otherwise an error saying ``requirement``."""
     try:
         value = int(text)
-    except ValueError as error:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from error
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    except ValueError:
+        value = low - 1
+    if value < low:
+        raise argparse.ArgumentTypeError(f"must be {requirement}, got {text!r}")
     return value
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (an episode count, a number of workers)."""
+    return _int_at_least(text, 1, "a positive integer")
 
 
 def nonnegative_int(text: str) -> int:
     """An integer >= 0."""
-    try:
-        value = int(text)
-    except ValueError as error:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from error
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
-    return value
+    return _int_at_least(text, 0, "an integer >= 0")
 
 
 def int_range(low: int, high: int):

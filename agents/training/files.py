@@ -87,7 +87,7 @@ def read_curve(path: str | os.PathLike) -> list[dict[str, str]]:
 
 def append_curve(path: Path, row: Mapping[str, Any]) -> None:
     """Add ``row`` to the curve at ``path``, dropping the rows at or after its step count
-    (those of an interrupted session that a resumed run repeats); numbers to 6 digits."""
+    (those of an interrupted process that a resumed run repeats); numbers to 6 digits."""
     rows = read_curve(path)
     rows = [r for r in rows if int(float(r["steps"])) < int(row["steps"])]
     rows.append({key: row.get(key, "") for key in CURVE_COLUMNS})

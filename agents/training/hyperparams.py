@@ -28,23 +28,6 @@ from agents.training.imitation import imitation_options
 from agents.training.init_from import source_folder
 from agents.zoo_format import parse_normalize, parse_policy_kwargs, parse_schedule, resolve_policy
 
-#: Keys of a hyperparameter block that configure the run rather than the PPO constructor.
-RUN_KEYS = (
-    "policy",
-    "n_timesteps",
-    "n_envs",
-    "normalize",
-    "env_kwargs",
-    "train_env_kwargs",
-    "init_from",
-    "init_statistics",
-    "critic_warmup",
-    "lr_warmup",
-    "imitate",
-    "imitate_episodes",
-    "imitate_iterations",
-    "imitate_noise",
-)
 #: Keys of a block that rl-baselines3-zoo does not accept (RECIPES_PATH holds them).
 PROJECT_KEYS = (
     "env_id",
@@ -57,6 +40,11 @@ PROJECT_KEYS = (
     "imitate_episodes",
     "imitate_iterations",
     "imitate_noise",
+)
+#: Keys of a hyperparameter block that configure the run rather than the PPO constructor:
+#: zoo's run keys and the project's (``env_id`` names the task and is neither).
+RUN_KEYS = ("policy", "n_timesteps", "n_envs", "normalize", "env_kwargs") + tuple(
+    key for key in PROJECT_KEYS if key != "env_id"
 )
 
 #: The largest step count a run takes (``n_timesteps``, ``--timesteps``, the frequencies).

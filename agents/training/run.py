@@ -46,8 +46,8 @@ from agents.zoo_format import parse_normalize
 class TrainingRun:
     """One PPO run in a folder: build or resume, learn, checkpoint, save.
 
-    ``wall_before`` is the wall time of the earlier sessions of a resumed run (added to this
-    session's in ``training.json`` and the curve).
+    ``wall_before`` is the wall time of the earlier processes of a resumed run (added to this
+    process's in ``training.json`` and the curve).
     """
 
     def __init__(
