@@ -48,7 +48,7 @@ def test_evaluate_refuses_an_unwritable_out_before_work(tmp_path, capsys):
     argv = ["--env", "MinJerk/PointReach1D-v0", "--agent", "zero"]
     argv += ["--out", str(blocker / "a.json")]  # a folder below a file cannot exist
     assert _exit_code(evaluate_cli.main, argv) == 2
-    assert "--out: cannot write" in capsys.readouterr().err
+    assert f"--out {blocker / 'a.json'}: {blocker} is not a folder" in capsys.readouterr().err
 
 
 def test_benchmark_with_no_applicable_job_exits_2(tmp_path, capsys):

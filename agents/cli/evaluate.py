@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     import agents
     from agents.benchmark import import_packages
     from agents.evaluation import evaluate
-    from agents.io import atomic_write, atomic_write_json, check_writable
+    from agents.io import atomic_write, atomic_write_json
 
     try:
         added = import_packages(args.gym_packages)
@@ -63,15 +63,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.agent != "ppo":
             parser.error("--model applies to --agent ppo only")
         kwargs["model"] = args.model
-    for option, path in (("--out", args.out), ("--trajectories", args.trajectories)):
-        if path is None:
-            continue
-        if path.is_dir():
-            parser.error(f"{option} {path} is a folder; give the file to write")
-        try:
-            check_writable(path.parent)
-        except OSError as error:
-            parser.error(f"{option}: {error}")
+    _cli.check_output_file(parser, "--out", args.out)
+    _cli.check_output_file(parser, "--trajectories", args.trajectories)
     try:
         agent = agents.make(args.agent, args.env, **kwargs)
     except (FileNotFoundError, ValueError) as error:
