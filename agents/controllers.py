@@ -21,8 +21,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from envs import _checks
-from envs.analytic import _normalised_reachability, chain_integrator
+from envs import checks
+from envs.analytic import chain_integrator, normalised_reachability
 
 __all__ = [
     "discrete_min_derivative_plan",
@@ -40,11 +40,11 @@ def hoff_arbib_jerk(x, v, a, goal, time_to_go) -> np.ndarray:
 
     Args broadcast: x, goal (m), v (m/s), a (m/s^2), time_to_go D (s, > 0).
     """
-    x = _checks.finite_array("x", x)
-    v = _checks.finite_array("v", v)
-    a = _checks.finite_array("a", a)
-    goal = _checks.finite_array("goal", goal)
-    d = _checks.positive_array("time_to_go", time_to_go)
+    x = checks.finite_array("x", x)
+    v = checks.finite_array("v", v)
+    a = checks.finite_array("a", a)
+    goal = checks.finite_array("goal", goal)
+    d = checks.positive_array("time_to_go", time_to_go)
     return 60.0 / d**3 * (goal - x) - 36.0 / d**2 * v - 9.0 / d * a
 
 
@@ -56,7 +56,7 @@ def hoff_arbib_system(time_to_go) -> tuple[np.ndarray, np.ndarray]:
     Returns:
         ``A`` of shape (..., 3, 3) and ``B`` of shape (..., 3, 1) for time_to_go of shape ``...``.
     """
-    d = _checks.positive_array("time_to_go", time_to_go)
+    d = checks.positive_array("time_to_go", time_to_go)
     a_matrix = np.zeros(d.shape + (3, 3))
     a_matrix[..., 0, 1] = 1.0
     a_matrix[..., 1, 2] = 1.0
@@ -79,7 +79,7 @@ def _normalised_gains(order: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
     steps pinv(G) = G^T (G G^T)^-1, the exact minimum-energy plan; with fewer it lands as
     close as possible (exactly when the goal is still reachable, as on the plan).
     """
-    reach = _normalised_reachability(order, steps)
+    reach = normalised_reachability(order, steps)
     phi, _ = chain_integrator(order, 1.0 / steps)
     plan = np.linalg.pinv(reach, rcond=1e-13) @ np.linalg.matrix_power(phi, steps)
     plan.setflags(write=False)
@@ -94,19 +94,19 @@ def replanning_gains(order: int, steps_left: int) -> np.ndarray:
     u = sum_k L_k (z_goal,k - z_k) / T^(n-k), T = steps_left * h the time to go. For the jerk
     (n = 3) they tend to the Hoff-Arbib gains (60, 36, 9) as steps_left grows.
     """
-    n = _checks.order(order)
-    count = _checks.integer("steps_left", steps_left, 1)
+    n = checks.order(order)
+    count = checks.integer("steps_left", steps_left, 1)
     return _normalised_gains(n, count)[0]
 
 
 def _horizon_scaled_gap(order, state, goal, step, steps_left, steps_name="steps_left"):
-    n = _checks.order(order)
-    state = _checks.finite_array("state", state)
+    n = checks.order(order)
+    state = checks.finite_array("state", state)
     if state.ndim == 0 or state.shape[0] != n:
         raise ValueError(f"state must have shape ({n}, ...) for order {n}, got {state.shape}")
-    goal = _checks.finite_array("goal", goal)
-    h = _checks.positive("step", step)
-    count = _checks.integer(steps_name, steps_left, 1)
+    goal = checks.finite_array("goal", goal)
+    h = checks.positive("step", step)
+    count = checks.integer(steps_name, steps_left, 1)
     horizon = count * h
     try:
         batch = np.broadcast_shapes(state.shape[1:], goal.shape)
@@ -148,7 +148,7 @@ def replanning_jerk(x, v, a, goal, step: float, steps_left: int) -> np.ndarray:
     ``steps_left`` steps of ``step`` seconds, first input. See :func:`replanning_control`.
     """
     x, v, a = np.broadcast_arrays(
-        _checks.finite_array("x", x), _checks.finite_array("v", v), _checks.finite_array("a", a)
+        checks.finite_array("x", x), checks.finite_array("v", v), checks.finite_array("a", a)
     )
     return replanning_control(3, np.stack([x, v, a]), goal, step, steps_left)
 
@@ -167,6 +167,6 @@ def discrete_min_derivative_plan(order: int, state, goal, step: float, steps: in
 def discrete_min_jerk_plan(x, v, a, goal, step: float, steps: int) -> np.ndarray:
     """Piecewise-constant jerk plan (N, *batch) from (x, v, a) to rest at ``goal``, N steps."""
     x, v, a = np.broadcast_arrays(
-        _checks.finite_array("x", x), _checks.finite_array("v", v), _checks.finite_array("a", a)
+        checks.finite_array("x", x), checks.finite_array("v", v), checks.finite_array("a", a)
     )
     return discrete_min_derivative_plan(3, np.stack([x, v, a]), goal, step, steps)

@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.registry import Agent
-from envs import _checks
+from envs import checks
 
 TRAJECTORY_KEYS = ("t", "pos", "vel", "acc", "jerk", "target")
 #: Normal quantile of a two-sided 95% interval (the summaries use mean +- 1.96 s / sqrt(n)).
@@ -108,8 +108,8 @@ def evaluate(
         agent_name: the name recorded in the result (default: the agent's ``name``).
         trajectories: keep the episodes' trajectories (``info["trajectory"]``).
     """
-    count = _checks.integer("episodes", episodes, 1)
-    seed = _checks.integer("seed", seed, 0)
+    count = checks.integer("episodes", episodes, 1)
+    seed = checks.integer("seed", seed, 0)
     env = gym.make(env_id, **(env_kwargs or {}))
     records: list[dict[str, float]] = []
     kept: list[Mapping[str, np.ndarray]] = []

@@ -29,7 +29,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.rollouts import baseline_records
-from envs import _checks
+from envs import checks
 from envs.point_reach import PointReachConfig
 
 #: Terminal weight that makes the point-mass optimum land at rest (error about 1e-6 of A).
@@ -63,9 +63,9 @@ def push_onset_floor(
     posture, and the start alone is used). A bound on the expected
     ``jerk_ratio`` of every agent over the push's two signs, episode by episode.
     """
-    count = _checks.integer("episodes", episodes, 1)
-    seed = _checks.integer("seed", seed, 0)
-    points = _checks.integer("postures", postures, 1, 100)
+    count = checks.integer("episodes", episodes, 1)
+    seed = checks.integer("seed", seed, 0)
+    points = checks.integer("postures", postures, 1, 100)
     env = gym.make(env_id, **env_kwargs)
     try:
         config = env.unwrapped.config
@@ -113,8 +113,8 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
     (exact in the limit of many episodes); its median is that optimum's median, not a bound
     on every agent's median.
     """
-    count = _checks.integer("episodes", episodes, 1)
-    seed = _checks.integer("seed", seed, 0)
+    count = checks.integer("episodes", episodes, 1)
+    seed = checks.integer("seed", seed, 0)
     source = gym.make(env_id, **env_kwargs)
     config = source.unwrapped.config
     source.close()

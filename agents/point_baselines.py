@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from agents.controllers import discrete_min_derivative_plan, replanning_control
-from envs import _checks
+from envs import checks
 from envs.analytic import chain_integrator, cost_constant
 from envs.point_reach import PointReachConfig, peak_normalised_input
 from envs.reaching import jump_shift_moments, jump_step_probabilities
@@ -205,7 +205,7 @@ def jump_lq_solution(
     target) and -gains[k] e_k sideways; the least expected cost from an error e_0 along the
     reach is e_0^T S_0 e_0 + 2 s_0^T e_0 + c_0 + c_side_0.
     """
-    steps = _checks.integer("steps", steps, 1)
+    steps = checks.integer("steps", steps, 1)
     phi, gamma = chain_integrator(order, 1.0 / steps)
     r = cost_weight / (steps * cost_constant(order))
     _, post = _riccati(order, steps, cost_weight, terminal_weight)
@@ -284,7 +284,7 @@ def optimal_action_gains(config: PointReachConfig, steps: int) -> np.ndarray:
     weights = config.weights
     gains, _ = lq_solution(
         config.cost_order,
-        _checks.integer("steps", steps, 1),
+        checks.integer("steps", steps, 1),
         weights.cost_weight,
         weights.terminal_weight,
     )

@@ -55,7 +55,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
 from torch.distributions import Normal
 
-from envs import _checks
+from envs import checks
 
 
 def _mlp(sizes: list[int], activation: type[nn.Module]) -> nn.Sequential:
@@ -368,7 +368,7 @@ class AxisSharedPolicy(_HeadlessPolicy):
             raise ValueError(
                 f"gain_schedule needs actor='gain', this policy has actor={extractor.actor_kind!r}"
             )
-        steps = _checks.integer("steps", steps, 1)
+        steps = checks.integer("steps", steps, 1)
         k = np.arange(steps)
         obs = np.zeros((steps, extractor.order * extractor.dim + 2), dtype=np.float32)
         obs[:, -2], obs[:, -1] = 1.0 - k / steps, 1.0 / steps

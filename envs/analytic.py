@@ -24,7 +24,7 @@ from math import comb, factorial
 
 import numpy as np
 
-from envs import _checks
+from envs import checks
 
 __all__ = [
     "DERIVATIVE_NAMES",
@@ -51,7 +51,7 @@ DERIVATIVE_NAMES = ("position", "velocity", "acceleration", "jerk", "snap", "cra
 
 def derivative_name(order: int) -> str:
     """``'acceleration'``, ``'jerk'``, ``'snap'``, ... for order 2, 3, 4, ..."""
-    return DERIVATIVE_NAMES[_checks.order(order)]
+    return DERIVATIVE_NAMES[checks.order(order)]
 
 
 # --------------------------------------------------------------------------------------------
@@ -88,8 +88,8 @@ def min_derivative_shape(order: int, s, derivatives: int | None = None) -> tuple
     Outside [0, 1] the profile rests: P = 0 before 0, P = 1 after 1, all derivatives 0.
     Returns ``derivatives + 1`` arrays (default ``order + 1``: up to d^n P / ds^n).
     """
-    n = _checks.order(order)
-    count = n if derivatives is None else _checks.integer("derivatives", derivatives, 0, n)
+    n = checks.order(order)
+    count = n if derivatives is None else checks.integer("derivatives", derivatives, 0, n)
     s = np.asarray(s, dtype=np.float64)
     inside = (s >= 0.0) & (s <= 1.0)
     clipped = np.clip(s, 0.0, 1.0)
@@ -103,10 +103,10 @@ def min_derivative_shape(order: int, s, derivatives: int | None = None) -> tuple
 
 
 def _movement_arrays(start, goal, duration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    start = _checks.finite_array("start", start)
-    goal = _checks.finite_array("goal", goal)
-    _checks.same_shape("start", start, "goal", goal)
-    duration = _checks.positive_array("duration", duration)
+    start = checks.finite_array("start", start)
+    goal = checks.finite_array("goal", goal)
+    checks.same_shape("start", start, "goal", goal)
+    duration = checks.positive_array("duration", duration)
     try:
         np.broadcast_shapes(start.shape, duration.shape)
     except ValueError as error:
@@ -135,9 +135,9 @@ def min_derivative(order: int, start, goal, duration, t) -> tuple[np.ndarray, ..
         ``n + 1`` arrays of shape ``T + batch``: position (m), velocity (m/s), ...,
         the n-th derivative (m/s^n).
     """
-    n = _checks.order(order)
+    n = checks.order(order)
     start, goal, duration = _movement_arrays(start, goal, duration)
-    t = _checks.finite_array("t", t)
+    t = checks.finite_array("t", t)
     batch = np.broadcast_shapes(start.shape, duration.shape)
     expand = (Ellipsis,) + (None,) * len(batch)
     s = t[expand] / duration
@@ -168,7 +168,7 @@ def peak_to_mean_speed_ratio(order: int, exact: bool = False) -> float | Fractio
     3/2 (acceleration), 15/8 (jerk), 35/16 (snap), 315/128 (crackle), 693/256 (pop). The speed
     peaks at mid-movement; the mean speed is A/D. ``exact=True`` returns a ``Fraction``.
     """
-    n = _checks.order(order)
+    n = checks.order(order)
     ratio = Fraction(factorial(2 * n - 1), factorial(n - 1) ** 2 * 4 ** (n - 1))
     return ratio if exact else float(ratio)
 
@@ -179,7 +179,7 @@ def cost_constant(order: int) -> int:
 
     12 (acceleration), 720 (jerk), 100800 (snap), 25401600 (crackle). Exact integer.
     """
-    n = _checks.order(order)
+    n = checks.order(order)
     value = Fraction(factorial(2 * n - 1) * factorial(2 * n - 2), factorial(n - 1) ** 2)
     assert value.denominator == 1
     return int(value)
@@ -190,15 +190,15 @@ def min_derivative_cost(order: int, amplitude, duration) -> np.ndarray:
 
     ``amplitude`` A (m, >= 0) and ``duration`` D (s, > 0) broadcast. Units m^2/s^(2n-1).
     """
-    n = _checks.order(order)
-    amplitude = _checks.finite_array("amplitude", amplitude)
+    n = checks.order(order)
+    amplitude = checks.finite_array("amplitude", amplitude)
     if np.any(amplitude < 0):
         raise ValueError(f"amplitude must be >= 0, got {amplitude!r}")
-    duration = _checks.positive_array("duration", duration)
-    return _min_derivative_cost(n, amplitude, duration)
+    duration = checks.positive_array("duration", duration)
+    return unchecked_min_derivative_cost(n, amplitude, duration)
 
 
-def _min_derivative_cost(order: int, amplitude, duration):
+def unchecked_min_derivative_cost(order: int, amplitude, duration):
     """:func:`min_derivative_cost` without the argument checks (for validated hot paths)."""
     return cost_constant(order) * amplitude**2 / duration ** (2 * order - 1)
 
@@ -228,8 +228,8 @@ def chain_integrator(order: int, step: float) -> tuple[np.ndarray, np.ndarray]:
     Returns:
         ``Phi`` of shape (n, n) and ``Gamma`` of shape (n,).
     """
-    n = _checks.order(order)
-    h = _checks.positive("step", step)
+    n = checks.order(order)
+    h = checks.positive("step", step)
     phi = np.zeros((n, n))
     for i in range(n):
         for j in range(i, n):
@@ -239,7 +239,7 @@ def chain_integrator(order: int, step: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 @cache
-def _normalised_reachability(order: int, steps: int) -> np.ndarray:
+def normalised_reachability(order: int, steps: int) -> np.ndarray:
     """Reachability matrix G of the chain with step 1/steps (the horizon is the time unit).
 
     Column k is Phi^(N-1-k) Gamma: the effect on the final state of a unit input held over
@@ -257,13 +257,13 @@ def _normalised_reachability(order: int, steps: int) -> np.ndarray:
 
 def reachability_matrix(order: int, step: float, steps: int) -> np.ndarray:
     """G (n, N): final state = Phi^N z0 + G u for N inputs u_k held over steps of length h."""
-    n = _checks.order(order)
-    h = _checks.positive("step", step)
-    count = _checks.integer("steps", steps, 1)
+    n = checks.order(order)
+    h = checks.positive("step", step)
+    count = checks.integer("steps", steps, 1)
     horizon = count * h
     # Row i of G has units of time^(n-i); rescale from horizon units.
     scale = np.array([horizon ** (n - i) for i in range(n)])
-    return _normalised_reachability(n, count) * scale[:, None]
+    return normalised_reachability(n, count) * scale[:, None]
 
 
 def discrete_min_derivative_cost(order: int, amplitude, duration, steps: int) -> np.ndarray:
@@ -273,10 +273,10 @@ def discrete_min_derivative_cost(order: int, amplitude, duration, steps: int) ->
     J_N = d^T W^-1 d with W = G G^T / h and d = (A, 0, ..., 0). Needs N >= n steps
     (fewer cannot land at rest in general). Tends to C_n A^2 / D^(2n-1) as N grows.
     """
-    n = _checks.order(order)
-    count = _checks.integer("steps", steps, n)
+    n = checks.order(order)
+    count = checks.integer("steps", steps, n)
     base = min_derivative_cost(n, amplitude, duration)
-    reach = _normalised_reachability(n, count)
+    reach = normalised_reachability(n, count)
     gramian = reach @ reach.T * count  # W in horizon units (h = 1/N)
     unit = np.zeros(n)
     unit[0] = 1.0
@@ -294,12 +294,12 @@ def discrete_transfer_cost(
     stepped trajectory between these states costs at least this much; with rest-to-rest end
     states it is :func:`discrete_min_derivative_cost`.
     """
-    n = _checks.order(order)
-    count = _checks.integer("steps", steps, n)
-    h = _checks.positive("step", step)
-    z0 = _checks.finite_array("initial_state", initial_state)
-    z1 = _checks.finite_array("final_state", final_state)
-    _checks.same_shape("initial_state", z0, "final_state", z1)
+    n = checks.order(order)
+    count = checks.integer("steps", steps, n)
+    h = checks.positive("step", step)
+    z0 = checks.finite_array("initial_state", initial_state)
+    z1 = checks.finite_array("final_state", final_state)
+    checks.same_shape("initial_state", z0, "final_state", z1)
     if z0.ndim == 0 or z0.shape[0] != n:
         raise ValueError(f"initial_state must have shape ({n}, ...) for order {n}, got {z0.shape}")
     phi, _ = chain_integrator(n, h)
@@ -317,7 +317,7 @@ def discrete_min_jerk_cost(amplitude, duration, steps: int) -> np.ndarray:
     achieve on a rest-to-rest reach (docs/science.md#the-discrete-limit): 1.008054 J* at N = 25,
     1.002003 J* at N = 50.
     """
-    count = _checks.integer("steps", steps, 3)
+    count = checks.integer("steps", steps, 3)
     n2 = count * count
     return min_jerk_cost(amplitude, duration) * (n2 * n2 / ((n2 - 1) * (n2 - 4)))
 
@@ -344,7 +344,7 @@ class QuinticPlan:
 
         Returns arrays of shape ``t.shape + batch``. After ``D`` the point rests at the goal.
         """
-        t = _checks.finite_array("t", t)
+        t = checks.finite_array("t", t)
         if np.any(t < 0):
             raise ValueError("t must be >= 0 (time since the plan began)")
         batch = self.coefficients.shape[1:]
@@ -379,11 +379,11 @@ def quintic_to_rest(x0, v0, a0, goal, duration) -> QuinticPlan:
 
     Args: positions in m, v0 in m/s, a0 in m/s^2 (broadcasting arrays), duration D > 0 (s).
     """
-    x0 = _checks.finite_array("x0", x0)
-    v0 = _checks.finite_array("v0", v0)
-    a0 = _checks.finite_array("a0", a0)
-    goal = _checks.finite_array("goal", goal)
-    duration = _checks.positive_array("duration", duration)
+    x0 = checks.finite_array("x0", x0)
+    v0 = checks.finite_array("v0", v0)
+    a0 = checks.finite_array("a0", a0)
+    goal = checks.finite_array("goal", goal)
+    duration = checks.positive_array("duration", duration)
     try:
         x0, v0, a0, goal, _ = np.broadcast_arrays(x0, v0, a0, goal, duration)
     except ValueError as error:

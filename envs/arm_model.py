@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from envs import _checks
+from envs import checks
 
 if TYPE_CHECKING:  # pragma: no cover
     import mujoco
@@ -124,7 +124,7 @@ def load_model(timestep: float | None = None) -> mujoco.MjModel:
     """Compile ``arm26.xml``; ``timestep`` (s, > 0) overrides ``opt.timestep`` (2 ms)."""
     import mujoco
 
-    step = None if timestep is None else _checks.positive("timestep", timestep)
+    step = None if timestep is None else checks.positive("timestep", timestep)
     model = mujoco.MjModel.from_xml_path(str(ASSET_PATH))
     if step is not None:
         model.opt.timestep = step
@@ -167,8 +167,8 @@ def centre_out_targets(radius: float = 0.10, count: int = 8) -> np.ndarray:
     8, every 45 deg starting at 0 deg). Raises ``ValueError`` naming ``radius`` when a target
     is out of the arm's reach (workspace annulus or joint ranges).
     """
-    radius = _checks.positive("radius", radius)
-    count = _checks.integer("count", count, 1)
+    radius = checks.positive("radius", radius)
+    count = checks.integer("count", count, 1)
     angles = 2.0 * np.pi * np.arange(count) / count
     targets = start_hand_position() + radius * np.stack([np.cos(angles), np.sin(angles)], -1)
     try:
@@ -186,7 +186,7 @@ def centre_out_targets(radius: float = 0.10, count: int = 8) -> np.ndarray:
 
 
 def _joint_array(name: str, value) -> np.ndarray:
-    array = _checks.finite_array(name, value)
+    array = checks.finite_array(name, value)
     if array.ndim == 0 or array.shape[-1] != 2:
         raise ValueError(f"{name} must have a trailing axis of size 2, got shape {array.shape}")
     return array
@@ -377,7 +377,7 @@ def inverse_dynamics(q, qd, qdd, damping: float = JOINT_DAMPING) -> np.ndarray:
         ("qd", _joint_array("qd", qd)),
         ("qdd", _joint_array("qdd", qdd)),
     )
-    damping = _checks.nonnegative("damping", damping)
+    damping = checks.nonnegative("damping", damping)
     h = FOREARM_MASS * UPPER_ARM_LENGTH * FOREARM_COM * np.sin(q[..., 1])
     w1, w2 = qd[..., 0], qd[..., 1]
     coriolis = np.stack([-h * (2.0 * w1 * w2 + w2**2), h * w1**2], -1)

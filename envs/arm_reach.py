@@ -26,8 +26,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from envs import _checks, arm_render
 from envs import arm_model as am
+from envs import arm_render, checks
 from envs.analytic import peak_to_mean_speed_ratio
 from envs.arm_render import (  # noqa: F401  (offscreen_renderer, select_gl_backend: re-exported)
     _mujoco,
@@ -171,20 +171,20 @@ class ArmReachConfig:
     amplitude_scale: float = AMPLITUDE_SCALE
 
     def __post_init__(self) -> None:
-        h = _checks.positive("control_step", self.control_step)
-        dt = _checks.positive("physics_step", self.physics_step)
+        h = checks.positive("control_step", self.control_step)
+        dt = checks.positive("physics_step", self.physics_step)
         ratio = h / dt
         if dt > h or abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise ValueError(
                 f"physics_step must divide control_step ({h} s) into a whole number of "
                 f"steps, got {self.physics_step}"
             )
-        dlo, dhi = _checks.interval("duration_range", self.duration_range, 0.0)
+        dlo, dhi = checks.interval("duration_range", self.duration_range, 0.0)
         if dlo <= 0:
             raise ValueError(f"duration_range must have min > 0, got {self.duration_range!r}")
         self.steps_for(dlo, "duration_range")
         self.steps_for(dhi, "duration_range")
-        hold = _checks.nonnegative("hold_duration", self.hold_duration)
+        hold = checks.nonnegative("hold_duration", self.hold_duration)
         if hold > 0:
             self.steps_for(hold, "hold_duration", minimum=1)
         if self.max_steps > MAX_STEPS:
@@ -198,9 +198,9 @@ class ArmReachConfig:
         limits = am.joint_limits()
         if np.any(start <= limits[:, 0]) or np.any(start >= limits[:, 1]):
             raise ValueError(f"start_angles must lie inside the joint ranges, got {start!r}")
-        _checks.integer("target_count", self.target_count, 1)
+        checks.integer("target_count", self.target_count, 1)
         if self.random_targets:
-            lo, hi = _checks.interval("amplitude_range", self.amplitude_range, 0.0)
+            lo, hi = checks.interval("amplitude_range", self.amplitude_range, 0.0)
             if lo < MIN_AMPLITUDE:
                 raise ValueError(
                     f"amplitude_range must have min >= {MIN_AMPLITUDE} m, "
@@ -208,30 +208,30 @@ class ArmReachConfig:
                 )
             _check_reachable("amplitude_range", _disk(self.start_hand, hi))
         else:
-            distance = _checks.positive("target_distance", self.target_distance)
+            distance = checks.positive("target_distance", self.target_distance)
             if distance < MIN_AMPLITUDE:
                 raise ValueError(f"target_distance must be >= {MIN_AMPLITUDE} m, got {distance}")
             # The disk holds every straight path to a target, and every jumped target.
             _check_reachable("target_distance", _disk(self.start_hand, distance))
         if not isinstance(self.weights, RewardWeights):
             raise ValueError(f"weights must be a RewardWeights, got {self.weights!r}")
-        _checks.nonnegative("position_tolerance", self.position_tolerance)
-        _checks.nonnegative("speed_tolerance", self.speed_tolerance)
+        checks.nonnegative("position_tolerance", self.position_tolerance)
+        checks.nonnegative("speed_tolerance", self.speed_tolerance)
         # A variant's parameters are checked whether or not the variant is on (a bad value
         # is a mistake either way); whether the pulse fits the duration only when it is.
-        _checks.interval("jump_window", self.jump_window, 0.0, 1.0)
-        _checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
-        _checks.positive("perturbation_force", self.perturbation_force)
-        _checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
-        _checks.positive("perturbation_ramp", self.perturbation_ramp)
-        _checks.nonnegative("perturbation_hold", self.perturbation_hold)
+        checks.interval("jump_window", self.jump_window, 0.0, 1.0)
+        checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
+        checks.positive("perturbation_force", self.perturbation_force)
+        checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
+        checks.positive("perturbation_ramp", self.perturbation_ramp)
+        checks.nonnegative("perturbation_hold", self.perturbation_hold)
         if self.perturbation:
             if self.perturbation_window[1] * dlo + self.pulse_duration > dlo + 1e-12:
                 raise ValueError(
                     "perturbation_window ends too late: the pulse must end within the "
                     f"shortest duration {dlo} s"
                 )
-        _checks.positive("amplitude_scale", self.amplitude_scale)
+        checks.positive("amplitude_scale", self.amplitude_scale)
 
     # ---- derived quantities --------------------------------------------------------------
 
@@ -655,8 +655,8 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             perturbation_hold=perturbation_hold,
         )
         cfg = self.config
-        self._width = _checks.integer("width", width, 1, 640)
-        self._height = _checks.integer("height", height, 1, 480)
+        self._width = checks.integer("width", width, 1, 640)
+        self._height = checks.integer("height", height, 1, 480)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.control_step)}
         low, high = cfg.observation_bounds()
@@ -725,7 +725,6 @@ class ArmReachEnv(HorizonSpec, gym.Env):
     def max_episode_steps(self) -> int:
         """Control steps of the longest episode (movement plus hold): the horizon."""
         return self.config.max_steps
-
 
     # ---- copies ------------------------------------------------------------------------------
 
@@ -1250,7 +1249,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         start = self._start_hand
         start_angles = self._start_posture
         if "start" in options:
-            start = _checks.finite_array("options['start']", options["start"])
+            start = checks.finite_array("options['start']", options["start"])
             if start.shape != (2,):
                 raise ValueError(
                     f"options['start'] must be a hand position (x, y) in m, got {start!r}"
@@ -1260,7 +1259,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             except ValueError as error:
                 raise ValueError(f"options['start'] is out of the arm's reach: {error}") from error
         if "target" in options:
-            target = _checks.finite_array("options['target']", options["target"])
+            target = checks.finite_array("options['target']", options["target"])
             if target.shape != (2,):
                 raise ValueError(
                     f"options['target'] must be a hand position (x, y) in m, got {target!r}"
@@ -1268,7 +1267,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         else:
             target = start + offset
         if "duration" in options:
-            duration = _checks.positive("options['duration']", float(options["duration"]))
+            duration = checks.positive("options['duration']", float(options["duration"]))
             steps = cfg.steps_for(duration, "options['duration']")
             if duration > cfg.duration_range[1] + 1e-12:
                 raise ValueError(
@@ -1337,7 +1336,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
                 self._cost,
                 self._return,
                 extra,
-            )
+            ),
         )
 
     # ---- rendering ---------------------------------------------------------------------------

@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from envs import _checks
+from envs import checks
 from envs.analytic import DERIVATIVE_NAMES, min_derivative_cost
 
 __all__ = ["ldlj", "metric_keys", "movement_metrics", "sparc"]
@@ -78,7 +78,7 @@ def _speed_rows(
             "speed may contain NaN only as padding at the end of a row (a finite value "
             "follows a NaN)"
         )
-    rate = _checks.positive_array("sample_rate", sample_rate)
+    rate = checks.positive_array("sample_rate", sample_rate)
     if rate.ndim > 1 or (rate.ndim == 1 and (one_d or rate.shape[0] != count)):
         raise ValueError(
             f"sample_rate must be a scalar or, for 2-D speed, of shape ({count},); "
@@ -201,9 +201,9 @@ def sparc(
     Returns:
         A float for 1-D ``speed``, an (E,) array for 2-D. NaN for an empty or all-zero row.
     """
-    pad = _checks.integer("pad_level", pad_level, 0)
-    fc = _checks.positive("cutoff", cutoff)
-    threshold = _checks.positive("amplitude_threshold", amplitude_threshold)
+    pad = checks.integer("pad_level", pad_level, 0)
+    fc = checks.positive("cutoff", cutoff)
+    threshold = checks.positive("amplitude_threshold", amplitude_threshold)
     if threshold > 1:
         raise ValueError(f"amplitude_threshold must be in (0, 1], got {amplitude_threshold!r}")
     rows, lengths, rate, one_d = _speed_rows(speed, sample_rate)
@@ -270,7 +270,7 @@ def metric_keys(order: int = 3) -> tuple[str, ...]:
     They are read off that dict for a fixed one-episode input (once per order), so they are
     the keys its metric groups write.
     """
-    return _keys_of_order(_checks.order(order))
+    return _keys_of_order(checks.order(order))
 
 
 @functools.cache
@@ -292,7 +292,7 @@ def _keys_of_order(n: int) -> tuple[str, ...]:
 
 
 def _per_episode(name: str, value: ArrayLike, episodes: int, *, nonnegative: bool) -> FloatArray:
-    array = _checks.finite_array(name, value)
+    array = checks.finite_array(name, value)
     if nonnegative and np.any(array < 0):
         raise ValueError(f"{name} must be >= 0, got {value!r}")
     if array.ndim == 0:
@@ -326,7 +326,7 @@ def _trajectories(
     dim = position.shape[2]
     if not 1 <= dim <= 3:
         raise ValueError(f"pos must have dim in 1..3 on its last axis, got {dim}")
-    _checks.same_shape("vel", velocity, "pos", position)
+    checks.same_shape("vel", velocity, "pos", position)
     return time, position, velocity
 
 
@@ -334,12 +334,12 @@ def _endpoints(
     start: ArrayLike, target: ArrayLike, duration: ArrayLike, episodes: int, dim: int
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``start``, ``target`` (E, dim) and ``duration`` (E,), checked finite (``duration`` > 0)."""
-    origin = _checks.finite_array("start", start)
-    goal = _checks.finite_array("target", target)
+    origin = checks.finite_array("start", start)
+    goal = checks.finite_array("target", target)
     if origin.shape != (episodes, dim):
         raise ValueError(f"start must have shape ({episodes}, {dim}), got {origin.shape}")
-    _checks.same_shape("target", goal, "start", origin)
-    period = _checks.positive_array("duration", duration)
+    checks.same_shape("target", goal, "start", origin)
+    period = checks.positive_array("duration", duration)
     if period.shape != (episodes,):
         raise ValueError(f"duration must have shape ({episodes},), got {period.shape}")
     return origin, goal, period
@@ -556,7 +556,7 @@ def movement_metrics(
         * ``amplitude``: A = |target - start| (m); ``duration``: D (s);
         * ``return``: a copy of ``returns``, or NaN.
     """
-    n = _checks.order(order)
+    n = checks.order(order)
     time, position, velocity = _trajectories(t, pos, vel)
     episodes, _, dim = position.shape
     origin, goal, period = _endpoints(start, target, duration, episodes, dim)

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from envs import _checks, point_render
+from envs import checks, point_render
 from envs.analytic import chain_integrator, derivative_name, min_derivative_shape
 from envs.metrics import metric_keys, movement_metrics
 from envs.reaching import (
@@ -76,30 +76,30 @@ class PointReachConfig:
     perturbation_hold: float = 0.03
 
     def __post_init__(self) -> None:
-        _checks.integer("dim", self.dim, 1, 3)
-        _checks.order(self.cost_order, "cost_order")
-        lo, hi = _checks.interval("amplitude_range", self.amplitude_range, 0.0)
+        checks.integer("dim", self.dim, 1, 3)
+        checks.order(self.cost_order, "cost_order")
+        lo, hi = checks.interval("amplitude_range", self.amplitude_range, 0.0)
         if lo <= 0:
             raise ValueError(f"amplitude_range must have min > 0, got {self.amplitude_range!r}")
-        _checks.interval("start_range", self.start_range)
-        dlo, dhi = _checks.interval("duration_range", self.duration_range, 0.0)
-        h = _checks.positive("control_step", self.control_step)
+        checks.interval("start_range", self.start_range)
+        dlo, dhi = checks.interval("duration_range", self.duration_range, 0.0)
+        h = checks.positive("control_step", self.control_step)
         if dlo <= 0:
             raise ValueError(f"duration_range must have min > 0, got {self.duration_range!r}")
         self.steps_for(dlo, "duration_range")
         self.steps_for(dhi, "duration_range")
-        _checks.positive("action_scale", self.action_scale)
+        checks.positive("action_scale", self.action_scale)
         if not isinstance(self.weights, RewardWeights):
             raise ValueError(f"weights must be a RewardWeights, got {self.weights!r}")
         # A variant's parameters are checked whether or not the variant is on (a bad value
         # is a mistake either way); what depends on the rest of the config only when it is.
-        _checks.interval("jump_window", self.jump_window, 0.0, 1.0)
-        _checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
-        _checks.probability("jump_probability", self.jump_probability)
-        _checks.positive("perturbation_force", self.perturbation_force)
-        _checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
-        ramp = _checks.positive("perturbation_ramp", self.perturbation_ramp)
-        hold = _checks.nonnegative("perturbation_hold", self.perturbation_hold)
+        checks.interval("jump_window", self.jump_window, 0.0, 1.0)
+        checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
+        checks.probability("jump_probability", self.jump_probability)
+        checks.positive("perturbation_force", self.perturbation_force)
+        checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
+        ramp = checks.positive("perturbation_ramp", self.perturbation_ramp)
+        hold = checks.nonnegative("perturbation_hold", self.perturbation_hold)
         if self.target_jump and self.dim < 2:
             raise ValueError("target_jump needs dim 2 or 3 (the target jumps sideways)")
         if self.perturbation:
@@ -487,7 +487,7 @@ class PointReachBatch:
                 raise ValueError(
                     f"options['duration'] must be a number of seconds, got {options['duration']!r}"
                 ) from error
-            duration = _checks.positive("options['duration']", value)
+            duration = checks.positive("options['duration']", value)
             steps = np.full(count, cfg.steps_for(duration, "options['duration']"))
             if steps[0] > self.max_steps:
                 raise ValueError(
@@ -507,7 +507,7 @@ class PointReachBatch:
 
     def _option_point(self, name: str, value, count: int) -> np.ndarray:
         """``options[name]``: a position of shape (dim,) (or (count, dim)), metres."""
-        point = _checks.finite_array(f"options['{name}']", value)
+        point = checks.finite_array(f"options['{name}']", value)
         dim = self.config.dim
         if point.shape == (dim,):
             return np.broadcast_to(point, (count, dim)).copy()
@@ -794,8 +794,8 @@ class PointReachEnv(HorizonSpec, gym.Env):
                 f"got {render_mode!r}"
             )
         self.render_mode = render_mode
-        self._width = _checks.integer("width", width, 16, 4096)
-        self._height = _checks.integer("height", height, 16, 4096)
+        self._width = checks.integer("width", width, 16, 4096)
+        self._height = checks.integer("height", height, 16, 4096)
         self.config = PointReachConfig(
             dim=dim,
             cost_order=cost_order,
@@ -853,7 +853,6 @@ class PointReachEnv(HorizonSpec, gym.Env):
     def max_episode_steps(self) -> int:
         """Control steps of the longest episode (``duration_range`` max): the horizon."""
         return self.config.max_steps
-
 
     @property
     def control_step(self) -> float:

@@ -16,7 +16,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from envs import _checks
+from envs import checks
 from envs.point_reach import PointReachBatch, PointReachEnv
 from envs.reaching import DRAWS_PER_EPISODE, HorizonSpec
 
@@ -46,7 +46,6 @@ class PointReachVectorEnv(HorizonSpec, VectorEnv):
     The environment pickles and deep-copies; the copy continues every copy's episode.
     """
 
-
     def __init__(
         self,
         num_envs: int = 1,
@@ -55,7 +54,7 @@ class PointReachVectorEnv(HorizonSpec, VectorEnv):
         max_episode_steps: int | None = None,
         **kwargs: Any,
     ):
-        self.num_envs = _checks.integer("num_envs", num_envs, 1)
+        self.num_envs = checks.integer("num_envs", num_envs, 1)
         mode = AutoresetMode(autoreset_mode)
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
             raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
@@ -94,7 +93,6 @@ class PointReachVectorEnv(HorizonSpec, VectorEnv):
     def max_episode_steps(self) -> int:
         """Control steps of the longest episode (``duration_range`` max): the horizon."""
         return self.config.max_steps
-
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
         if seed is not None:

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from envs import _checks
-from envs.analytic import _min_derivative_cost, derivative_name
+from envs import checks
+from envs.analytic import derivative_name, unchecked_min_derivative_cost
 
 #: Uniform draws consumed by every episode reset, whatever the variant, so that a seed gives
 #: the same episode in the single and the vector environment.
@@ -49,7 +49,7 @@ class RewardWeights:
 
     def __post_init__(self) -> None:
         for name in ("cost_weight", "terminal_weight", "progress_weight"):
-            _checks.nonnegative(name, getattr(self, name))
+            checks.nonnegative(name, getattr(self, name))
 
 
 def reward_term_names(order: int) -> tuple[str, str, str]:
@@ -62,7 +62,7 @@ def cost_normaliser(order: int, amplitude, duration) -> np.ndarray:
 
     Inputs are validated by the environment's configuration (amplitude > 0, duration > 0).
     """
-    return _min_derivative_cost(order, amplitude, duration)
+    return unchecked_min_derivative_cost(order, amplitude, duration)
 
 
 def terminal_scale(order: int, amplitude, duration) -> np.ndarray:
@@ -249,9 +249,9 @@ def jump_step_probabilities(
     uniform, taken with probability ``jump_probability``; the rest (1 - sum) is "no jump". A
     jump at step j moves the target when the step index becomes j (after j transitions).
     """
-    steps = _checks.integer("steps", steps, 1)
-    _checks.interval("jump_window", jump_window, 0.0, 1.0)
-    _checks.probability("jump_probability", jump_probability)
+    steps = checks.integer("steps", steps, 1)
+    checks.interval("jump_window", jump_window, 0.0, 1.0)
+    checks.probability("jump_probability", jump_probability)
     p = np.zeros(steps + 1)
     lo, hi = (f * steps for f in jump_window)
     if hi - lo <= 1e-12 * steps:

@@ -39,7 +39,7 @@ def imitation_options(hyperparams: Mapping[str, Any], env_id: str) -> dict[str, 
             raise ValueError(f"{', '.join(extra)} need imitate (an agent name)")
         return None
     from agents.registry import agents_for
-    from envs import _checks
+    from envs import checks
 
     names = [n for n in agents_for(env_id) if n != "ppo"]
     if teacher not in names:
@@ -56,7 +56,7 @@ def imitation_options(hyperparams: Mapping[str, Any], env_id: str) -> dict[str, 
         options[key] = int(number)
     noise = hyperparams.get("imitate_noise")
     noise = IMITATION_DEFAULTS["imitate_noise"] if noise is None else noise
-    options["imitate_noise"] = _checks.probability("imitate_noise", noise)
+    options["imitate_noise"] = checks.probability("imitate_noise", noise)
     return options
 
 
