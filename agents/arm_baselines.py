@@ -300,17 +300,16 @@ class InformedAgent(FeedbackAgent):
     def __init__(self, config: ArmReachConfig):
         super().__init__(config)
         self._jumps: dict[int, dict[str, Any]] = {}
-        self.detection = self.DETECTION * config.perturbation_force
-        if config.perturbation:
+        pulse = config.perturbation
+        if pulse:
+            self.detection = self.DETECTION * pulse.force
             h = config.control_step
-            count = int(np.ceil(config.pulse_duration / h - 1e-9)) + 2
-            self._shape = np.array([config.pulse_force(j * h) for j in range(count)])
+            count = int(np.ceil(pulse.duration / h - 1e-9)) + 2
+            self._shape = np.array([pulse.force_at(j * h) for j in range(count)])
 
     def _hedge(self, steps: int):
         cfg = self.config
-        return jump_solution(
-            3, steps, 1.0, self.HARD_TERMINAL_WEIGHT, cfg.jump_window, cfg.jump_angle_range_deg
-        )
+        return jump_solution(3, steps, 1.0, self.HARD_TERMINAL_WEIGHT, cfg.target_jump)
 
     def hand_jerk(self, obs, state, target, moving, first):
         jerk = super().hand_jerk(obs, state, target, moving, first)

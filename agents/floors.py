@@ -31,6 +31,7 @@ import numpy as np
 from agents.rollouts import baseline_records
 from envs import checks
 from envs.point_reach import PointReachConfig
+from envs.variants import variant_parameters
 
 #: Terminal weight that makes the point-mass optimum land at rest (error about 1e-6 of A).
 HARD_TERMINAL_WEIGHT = 1e6
@@ -123,9 +124,7 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
     kwargs = {
         "duration_range": tuple(config.duration_range),
         "control_step": config.control_step,
-        "jump_window": tuple(config.jump_window),
-        "jump_angle_range_deg": tuple(config.jump_angle_range_deg),
-        "jump_probability": getattr(config, "jump_probability", 1.0),
+        **variant_parameters(config.target_jump),
         "terminal_weight": HARD_TERMINAL_WEIGHT,
         "action_scale": UNBOUNDED_ACTION_SCALE,
     }

@@ -18,7 +18,7 @@ from agents.controllers import discrete_min_derivative_plan, replanning_control
 from envs import checks
 from envs.analytic import chain_integrator, cost_constant
 from envs.point_reach import PointReachConfig, peak_normalised_input
-from envs.reaching import jump_shift_moments, jump_step_probabilities
+from envs.variants import TargetJump
 
 
 def episode_starts(steps_left: np.ndarray, steps: np.ndarray, episode_start) -> np.ndarray:
@@ -255,19 +255,16 @@ def jump_solution(
     steps: int,
     cost_weight: float,
     terminal_weight: float,
-    jump_window: tuple[float, float],
-    jump_angle_range_deg: tuple[float, float],
-    jump_probability: float = 1.0,
+    jump: TargetJump,
 ):
-    """:func:`jump_lq_solution` for a task's published jump settings (both families' draw)."""
-    probabilities = jump_step_probabilities(jump_window, steps, jump_probability)
+    """:func:`jump_lq_solution` for a task's published jump statistics (both families' draw)."""
     return jump_lq_solution(
         order,
         steps,
         cost_weight,
         terminal_weight,
-        tuple(float(p) for p in probabilities),
-        *jump_shift_moments(jump_angle_range_deg),
+        tuple(float(p) for p in jump.step_probabilities(steps)),
+        *jump.shift_moments(),
     )
 
 
@@ -348,9 +345,7 @@ class OptimalAgent(PointAgent):
                 int(steps),
                 weights.cost_weight,
                 weights.terminal_weight,
-                cfg.jump_window,
-                cfg.jump_angle_range_deg,
-                cfg.jump_probability,
+                cfg.target_jump,
             )
         return self._jump_solutions[steps]
 
@@ -407,7 +402,7 @@ class OptimalAgent(PointAgent):
             tolerance = self.DEPARTURE_TOLERANCE
             cfg = self.config
             if cfg.perturbation and not memory["seen"]:
-                lo, hi = self._window(cfg.perturbation_window, steps, 0, 1)
+                lo, hi = self._window(cfg.perturbation.window, steps, 0, 1)
                 # A jump moves only the position error; a push's first step moves them all.
                 if lo <= k <= hi and np.abs(departure[-1]).max() > tolerance:
                     first_step = gamma @ departure / (gamma @ gamma)
@@ -415,7 +410,7 @@ class OptimalAgent(PointAgent):
                     memory["seen"] = True
                     departure = departure - np.outer(gamma, first_step)
             if cfg.target_jump and not memory["jumped"]:
-                lo, hi = self._window(cfg.jump_window, steps, 1, 0)
+                lo, hi = self._window(cfg.target_jump.window, steps, 1, 0)
                 if lo <= k <= hi and np.abs(departure[0]).max() > tolerance:
                     memory["jumped"] = True
         push = memory["pushes"].pop(0) if memory["pushes"] else np.zeros(self.dim)

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache, partial
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -44,6 +44,8 @@ from envs.reaching import (
     draw_uniforms,
     reward_term_names,
 )
+from envs.task_config import KeywordConfig, fixed
+from envs.variants import Draws, ForcePulse, TargetJump, variant_metric_keys
 
 if TYPE_CHECKING:  # pragma: no cover
     import mujoco
@@ -140,35 +142,35 @@ def _segment(start: np.ndarray, end: np.ndarray, count: int = 33) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class ArmReachConfig:
+class ArmReachConfig(KeywordConfig):
     """Validated constructor arguments of the arm task: everything an agent may rely on.
 
     ``model_path`` is the MJCF file; the start posture, control and physics steps, durations,
     reward weights and tolerances are the environment's (see :class:`ArmReachEnv`).
+    ``target_jump`` and ``perturbation`` hold the task's variants (or None); the fields made
+    with :func:`~envs.variants.fixed` are the family's, not constructor keywords, and
+    :meth:`from_kwargs` builds the configuration from the environment's flat keywords.
     """
 
-    model_path: str = str(am.ASSET_PATH)
+    WEIGHTS: ClassVar[RewardWeights] = RewardWeights(terminal_weight=100.0)
+    VARIANTS: ClassVar[tuple] = (TargetJump(), ForcePulse(force=PERTURBATION_FORCE))
+
+    model_path: str = fixed(str(am.ASSET_PATH))
     control_step: float = CONTROL_STEP
     physics_step: float = PHYSICS_STEP
     duration_range: tuple[float, float] = (DURATION, DURATION)
     hold_duration: float = 0.0
-    start_angles: tuple[float, float] = tuple(am.start_angles().tolist())
+    start_angles: tuple[float, float] = fixed(tuple(am.start_angles().tolist()))
     target_distance: float = TARGET_DISTANCE
     target_count: int = TARGET_COUNT
     random_targets: bool = False
     amplitude_range: tuple[float, float] = AMPLITUDE_RANGE
-    weights: RewardWeights = field(default_factory=RewardWeights)
+    weights: RewardWeights = WEIGHTS
     position_tolerance: float = POSITION_TOLERANCE
-    speed_tolerance: float = SPEED_TOLERANCE
-    target_jump: bool = False
-    jump_window: tuple[float, float] = (0.1, 0.4)
-    jump_angle_range_deg: tuple[float, float] = (30.0, 90.0)
-    perturbation: bool = False
-    perturbation_force: float = PERTURBATION_FORCE
-    perturbation_window: tuple[float, float] = (0.1, 0.5)
-    perturbation_ramp: float = 0.02
-    perturbation_hold: float = 0.03
-    amplitude_scale: float = AMPLITUDE_SCALE
+    speed_tolerance: float = fixed(SPEED_TOLERANCE)
+    target_jump: TargetJump | None = None
+    perturbation: ForcePulse | None = None
+    amplitude_scale: float = fixed(AMPLITUDE_SCALE)
 
     def __post_init__(self) -> None:
         h = checks.positive("control_step", self.control_step)
@@ -217,20 +219,9 @@ class ArmReachConfig:
             raise ValueError(f"weights must be a RewardWeights, got {self.weights!r}")
         checks.nonnegative("position_tolerance", self.position_tolerance)
         checks.nonnegative("speed_tolerance", self.speed_tolerance)
-        # A variant's parameters are checked whether or not the variant is on (a bad value
-        # is a mistake either way); whether the pulse fits the duration only when it is.
-        checks.interval("jump_window", self.jump_window, 0.0, 1.0)
-        checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
-        checks.positive("perturbation_force", self.perturbation_force)
-        checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
-        checks.positive("perturbation_ramp", self.perturbation_ramp)
-        checks.nonnegative("perturbation_hold", self.perturbation_hold)
+        self.check_variants()
         if self.perturbation:
-            if self.perturbation_window[1] * dlo + self.pulse_duration > dlo + 1e-12:
-                raise ValueError(
-                    "perturbation_window ends too late: the pulse must end within the "
-                    f"shortest duration {dlo} s"
-                )
+            self.perturbation.check_fits(dlo, "duration_range")
         checks.positive("amplitude_scale", self.amplitude_scale)
 
     # ---- derived quantities --------------------------------------------------------------
@@ -275,18 +266,6 @@ class ArmReachConfig:
         """The shortest reach (m) of any episode (options included)."""
         drawn = self.amplitude_range[0] if self.random_targets else self.target_distance
         return min(drawn, MIN_AMPLITUDE)
-
-    @property
-    def pulse_duration(self) -> float:
-        """Length (s) of the trapezoidal perturbation pulse: ramp up, hold, ramp down."""
-        return 2 * self.perturbation_ramp + self.perturbation_hold
-
-    def pulse_force(self, time_since_onset: float) -> float:
-        """Force (N) of the trapezoidal pulse ``time_since_onset`` s after it began."""
-        ramp, tau = self.perturbation_ramp, time_since_onset
-        rise = tau / ramp
-        fall = (self.pulse_duration - tau) / ramp
-        return self.perturbation_force * max(0.0, min(1.0, rise, fall))
 
     def centre_out_targets(self) -> np.ndarray:
         """The ``target_count`` targets (m), shape (count, 2), every 360/count deg from 0 deg."""
@@ -378,12 +357,7 @@ def decode_observation(config: ArmReachConfig, observation) -> ArmObservation:
 
 def episode_metric_keys(config: ArmReachConfig) -> tuple[str, ...]:
     """The keys of ``info["metrics"]`` for ``config``."""
-    keys = metric_keys(3) + ("clipped_actions", "unstable")
-    if config.target_jump:
-        keys += ("jump_time",)
-    if config.perturbation:
-        keys += ("perturbation_time",)
-    return keys
+    return metric_keys(3) + ("clipped_actions", "unstable") + variant_metric_keys(config)
 
 
 def _episode_metrics(
@@ -578,6 +552,8 @@ class ArmReachEnv(HorizonSpec, gym.Env):
       by an angle drawn from ``jump_angle_range_deg=(30.0, 90.0)``, either sign;
       ``info["target_jumped"]`` is True on that step, the mocap target moves, and
       ``info["metrics"]["jump_time"]`` (s) says when.
+      ``jump_probability=1.0``: the fraction of episodes whose target jumps; the others keep
+      it (``jump_time`` NaN) and look the same until the jump would have come.
     - ``perturbation=False``: a force on the hand (through ``xfrc_applied`` on the forearm, with
       the torque that moves its point of application to the hand) perpendicular to the
       start-target line, either sign: a trapezoid of ``perturbation_force=4.0`` N that ramps up
@@ -618,6 +594,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         target_jump: bool = False,
         jump_window: tuple[float, float] = (0.1, 0.4),
         jump_angle_range_deg: tuple[float, float] = (30.0, 90.0),
+        jump_probability: float = 1.0,
         perturbation: bool = False,
         perturbation_force: float = PERTURBATION_FORCE,
         perturbation_window: tuple[float, float] = (0.1, 0.5),
@@ -634,26 +611,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
                 f"got {render_mode!r}"
             )
-        self.config = ArmReachConfig(
-            control_step=control_step,
-            physics_step=physics_step,
-            duration_range=tuple(duration_range),
-            hold_duration=hold_duration,
-            target_distance=target_distance,
-            target_count=target_count,
-            random_targets=bool(random_targets),
-            amplitude_range=tuple(amplitude_range),
-            weights=RewardWeights(cost_weight, terminal_weight, progress_weight),
-            position_tolerance=position_tolerance,
-            target_jump=bool(target_jump),
-            jump_window=tuple(jump_window),
-            jump_angle_range_deg=tuple(jump_angle_range_deg),
-            perturbation=bool(perturbation),
-            perturbation_force=perturbation_force,
-            perturbation_window=tuple(perturbation_window),
-            perturbation_ramp=perturbation_ramp,
-            perturbation_hold=perturbation_hold,
-        )
+        self.config = ArmReachConfig.from_env_kwargs(self._init_kwargs)
         cfg = self.config
         self._width = checks.integer("width", width, 1, 640)
         self._height = checks.integer("height", height, 1, 480)
@@ -1196,24 +1154,8 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         self._pulse_forces: dict[int, list[float]] = {}
         self._pulse_step = -1
         self._pulse_direction = (0.0, 0.0)
-        reach = target - start
-        if cfg.target_jump:
-            wlo, whi = cfg.jump_window
-            self._jump_step = max(1, round((wlo + (whi - wlo) * u[7]) * steps))
-            alo, ahi = np.deg2rad(cfg.jump_angle_range_deg)
-            turn = (alo + (ahi - alo) * u[8]) * (-1.0 if u[9] < 0.5 else 1.0)
-            rotation = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
-            jump_target = start + rotation @ reach
-            if options:
-                _check_reachable("options['target'] (after the jump)", jump_target)
-            self._jump_target = tuple(jump_target.tolist())
-        if cfg.perturbation:
-            wlo, whi = cfg.perturbation_window
-            self._pulse_step = round((wlo + (whi - wlo) * u[7]) * steps)
-            unit = reach / amplitude
-            sign = -1.0 if u[8] < 0.5 else 1.0
-            self._pulse_direction = (float(-unit[1] * sign), float(unit[0] * sign))
-            self._pulse_forces = self._pulse_schedule(self._pulse_step, steps)
+        if cfg.target_jump or cfg.perturbation:
+            self._draw_variants(Draws(u), start, target, steps, bool(options))
         self._reset_simulation(start_angles)
         self._needs_reset = False
         self._k = 0
@@ -1273,10 +1215,8 @@ class ArmReachEnv(HorizonSpec, gym.Env):
                 raise ValueError(
                     f"options['duration'] must be <= duration_range max {cfg.duration_range[1]} s"
                 )
-            if cfg.perturbation and (
-                cfg.perturbation_window[1] * duration + cfg.pulse_duration > duration + 1e-12
-            ):
-                raise ValueError("options['duration'] is too short for the perturbation pulse")
+            if cfg.perturbation:
+                cfg.perturbation.check_fits(duration, "options['duration']")
         if np.linalg.norm(target - start) < MIN_AMPLITUDE:
             raise ValueError(
                 f"options['target'] must be at least {MIN_AMPLITUDE} m from the start, got "
@@ -1290,16 +1230,35 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             start_angles,
         )
 
+    def _draw_variants(self, draws: Draws, start, target, steps: int, checked: bool) -> None:
+        """The episode's jump and push from its draws (``checked``: the reach came from options)."""
+        cfg = self.config
+        reach = (target - start)[None]
+        if cfg.target_jump:
+            jump_step, jump_target = cfg.target_jump.draw(draws, start[None], reach, steps)
+            self._jump_step = int(jump_step[0])
+            if checked and self._jump_step >= 0:
+                _check_reachable("options['target'] (after the jump)", jump_target[0])
+            if self._jump_step >= 0:
+                self._jump_target = tuple(jump_target[0].tolist())
+        if cfg.perturbation:
+            pulse = cfg.perturbation
+            self._pulse_step = int(pulse.onset_steps(draws, steps)[0])
+            unit = reach / math.hypot(*reach[0].tolist())
+            self._pulse_direction = tuple(pulse.sideways(draws, unit)[0].tolist())
+            self._pulse_forces = self._pulse_schedule(self._pulse_step, steps)
+
     def _pulse_schedule(self, pulse_step: int, steps: int) -> dict[int, list[float]]:
         """Control step -> the pulse's force (N) at its physics-step boundaries (substeps + 1)."""
         cfg = self.config
+        pulse = cfg.perturbation
         onset = pulse_step * cfg.control_step
         h = cfg.physics_step
         schedule = {}
-        last = math.ceil((onset + cfg.pulse_duration) / cfg.control_step - 1e-9)
+        last = math.ceil((onset + pulse.duration) / cfg.control_step - 1e-9)
         for k in range(pulse_step, min(last, steps) + 1):
             start = k * cfg.control_step
-            schedule[k] = [cfg.pulse_force(start + i * h - onset) for i in range(cfg.substeps + 1)]
+            schedule[k] = [pulse.force_at(start + i * h - onset) for i in range(cfg.substeps + 1)]
         return schedule
 
     def _reset_simulation(self, angles: np.ndarray) -> None:
@@ -1320,10 +1279,12 @@ class ArmReachEnv(HorizonSpec, gym.Env):
 
     def _metrics(self, trajectory: Mapping, stable: bool) -> EpisodeMetrics:
         extra = {"clipped_actions": float(self._clipped), "unstable": float(not stable)}
-        if self.config.target_jump:
-            extra["jump_time"] = self._jump_step * self._control_step
-        if self.config.perturbation:
-            extra["perturbation_time"] = self._pulse_step * self._control_step
+        cfg = self.config
+        if cfg.target_jump:
+            extra.update(cfg.target_jump.metrics(self._jump_step, self._control_step))
+        if cfg.perturbation:
+            extra.update(cfg.perturbation.metrics(self._pulse_step, self._control_step))
+        extra = {key: float(value) for key, value in extra.items()}
         return EpisodeMetrics(
             episode_metric_keys(self.config),
             partial(

@@ -8,9 +8,10 @@ The single environment :class:`PointReachEnv` and the vector environment
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import partial
-from typing import Any
+from math import factorial
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -32,6 +33,8 @@ from envs.reaching import (
     terminal_scale,
     unit_directions,
 )
+from envs.task_config import KeywordConfig
+from envs.variants import Draws, ForcePulse, TargetJump, variant_metric_keys
 
 #: Default amplitude range (m) of a reach.
 AMPLITUDE_RANGE = (0.05, 0.30)
@@ -54,8 +57,15 @@ def peak_normalised_input(order: int) -> float:
 
 
 @dataclass(frozen=True)
-class PointReachConfig:
-    """Validated constructor arguments of the point-mass task (see :class:`PointReachEnv`)."""
+class PointReachConfig(KeywordConfig):
+    """Validated constructor arguments of the point-mass task (see :class:`PointReachEnv`).
+
+    ``target_jump`` and ``perturbation`` hold the task's variants (or None);
+    :meth:`from_kwargs` builds the configuration from the environment's flat keywords.
+    """
+
+    WEIGHTS: ClassVar[RewardWeights] = RewardWeights(terminal_weight=1000.0)
+    VARIANTS: ClassVar[tuple] = (TargetJump(), ForcePulse(force=1.0))
 
     dim: int = 2
     cost_order: int = 3
@@ -64,16 +74,9 @@ class PointReachConfig:
     duration_range: tuple[float, float] = (DURATION, DURATION)
     control_step: float = CONTROL_STEP
     action_scale: float = 2.0
-    weights: RewardWeights = field(default_factory=RewardWeights)
-    target_jump: bool = False
-    jump_window: tuple[float, float] = (0.1, 0.4)
-    jump_angle_range_deg: tuple[float, float] = (30.0, 90.0)
-    jump_probability: float = 1.0
-    perturbation: bool = False
-    perturbation_force: float = 1.0
-    perturbation_window: tuple[float, float] = (0.1, 0.5)
-    perturbation_ramp: float = 0.02
-    perturbation_hold: float = 0.03
+    weights: RewardWeights = WEIGHTS
+    target_jump: TargetJump | None = None
+    perturbation: ForcePulse | None = None
 
     def __post_init__(self) -> None:
         checks.integer("dim", self.dim, 1, 3)
@@ -91,38 +94,21 @@ class PointReachConfig:
         checks.positive("action_scale", self.action_scale)
         if not isinstance(self.weights, RewardWeights):
             raise ValueError(f"weights must be a RewardWeights, got {self.weights!r}")
-        # A variant's parameters are checked whether or not the variant is on (a bad value
-        # is a mistake either way); what depends on the rest of the config only when it is.
-        checks.interval("jump_window", self.jump_window, 0.0, 1.0)
-        checks.interval("jump_angle_range_deg", self.jump_angle_range_deg, 0.0, 180.0)
-        checks.probability("jump_probability", self.jump_probability)
-        checks.positive("perturbation_force", self.perturbation_force)
-        checks.interval("perturbation_window", self.perturbation_window, 0.0, 1.0)
-        ramp = checks.positive("perturbation_ramp", self.perturbation_ramp)
-        hold = checks.nonnegative("perturbation_hold", self.perturbation_hold)
+        self.check_variants()
         if self.target_jump and self.dim < 2:
             raise ValueError("target_jump needs dim 2 or 3 (the target jumps sideways)")
-        if self.perturbation:
+        pulse = self.perturbation
+        if pulse:
             if self.cost_order != 3:
                 raise ValueError("perturbation needs cost_order 3 (a force pulse has finite jerk)")
-            for name, value in (("perturbation_ramp", ramp), ("perturbation_hold", hold)):
+            for name, value in (
+                ("perturbation_ramp", pulse.ramp),
+                ("perturbation_hold", pulse.hold),
+            ):
                 if abs(value / h - round(value / h)) > 1e-9:
                     raise ValueError(f"{name} must be a whole number of control steps ({h} s)")
             for duration in (dlo, dhi):
-                self.check_pulse_fits(duration, "duration_range")
-
-    def check_pulse_fits(self, duration: float, name: str) -> None:
-        """The pulse, started as late as ``perturbation_window`` allows, must end within D."""
-        end = (
-            self.perturbation_window[1] * duration
-            + 2 * self.perturbation_ramp
-            + self.perturbation_hold
-        )
-        if end > duration + 1e-9:
-            raise ValueError(
-                f"{name}: a movement of {duration} s is too short for the perturbation pulse "
-                f"(it may end at {end:.3f} s); shorten perturbation_window or the pulse"
-            )
+                pulse.check_fits(duration, "duration_range")
 
     def steps_for(self, duration: float, name: str = "duration") -> int:
         """Number of control steps of a movement of ``duration`` s (a whole number >= order)."""
@@ -148,9 +134,10 @@ class PointReachConfig:
     @property
     def pulse_profile(self) -> np.ndarray:
         """Jerk (m/s^3) that the trapezoidal force pulse adds at each step (unit direction)."""
-        ramp = round(self.perturbation_ramp / self.control_step)
-        hold = round(self.perturbation_hold / self.control_step)
-        slope = self.perturbation_force / (POINT_MASS * self.perturbation_ramp)
+        pulse = self.perturbation
+        ramp = round(pulse.ramp / self.control_step)
+        hold = round(pulse.hold / self.control_step)
+        slope = pulse.force / (POINT_MASS * pulse.ramp)
         return np.concatenate([np.full(ramp, slope), np.zeros(hold), np.full(ramp, -slope)])
 
     def observation_bounds(self) -> np.ndarray:
@@ -163,14 +150,12 @@ class PointReachConfig:
         drive = self.action_scale * peak_normalised_input(n)
         if self.perturbation:
             worst = (
-                self.perturbation_force
-                / (POINT_MASS * self.perturbation_ramp)
+                self.perturbation.force
+                / (POINT_MASS * self.perturbation.ramp)
                 * self.duration_range[1] ** 3
                 / self.amplitude_range[0]
             )
             drive += worst
-        from math import factorial
-
         start_error = 3.0 if self.target_jump else 1.0
         bounds = [start_error + drive / factorial(n)]
         bounds += [drive / factorial(n - k) for k in range(1, n)]
@@ -214,21 +199,15 @@ def episode_metrics(
     )
     result["clipped_actions"] = np.asarray(clipped, dtype=np.float64)
     if config.target_jump:
-        # NaN for an episode whose target stays put (jump_probability < 1)
-        result["jump_time"] = np.where(jump_step >= 0, jump_step * h, np.nan)
+        result.update(config.target_jump.metrics(jump_step, h))
     if config.perturbation:
-        result["perturbation_time"] = pulse_step * h
+        result.update(config.perturbation.metrics(pulse_step, h))
     return result
 
 
 def episode_metric_keys(config: PointReachConfig) -> tuple[str, ...]:
     """The keys of :func:`episode_metrics` (and of ``info["metrics"]``) for ``config``."""
-    keys = metric_keys(config.cost_order) + ("clipped_actions",)
-    if config.target_jump:
-        keys += ("jump_time",)
-    if config.perturbation:
-        keys += ("perturbation_time",)
-    return keys
+    return metric_keys(config.cost_order) + ("clipped_actions",) + variant_metric_keys(config)
 
 
 def _metrics_values(arguments, scatter: tuple[np.ndarray, int] | None) -> dict[str, Any]:
@@ -399,15 +378,15 @@ class PointReachBatch:
     def reset(self, index: np.ndarray, uniforms: np.ndarray, options: dict | None = None) -> None:
         """Start new episodes in copies ``index`` from their uniform draws (len(index), K)."""
         cfg, dim = self.config, self.dim
-        u = uniforms
+        draws = Draws(uniforms)
         lo, hi = cfg.amplitude_range
-        amplitude = lo + (hi - lo) * u[:, 0]
-        direction = unit_directions(dim, u[:, 1], u[:, 2])
+        amplitude = lo + (hi - lo) * draws.amplitude
+        direction = unit_directions(dim, *draws.direction)
         slo, shi = cfg.start_range
-        start = slo + (shi - slo) * u[:, 4 : 4 + dim]
+        start = slo + (shi - slo) * draws.start(dim)
         n_lo = cfg.steps_for(cfg.duration_range[0])
         steps = n_lo + np.minimum(
-            (u[:, 3] * (self.max_steps - n_lo + 1)).astype(np.int64), self.max_steps - n_lo
+            (draws.duration * (self.max_steps - n_lo + 1)).astype(np.int64), self.max_steps - n_lo
         )
         target = start + amplitude[:, None] * direction
         if options:
@@ -436,27 +415,15 @@ class PointReachBatch:
         self.returns[index] = 0.0
         self.clipped[index] = 0
         if cfg.target_jump:
-            wlo, whi = cfg.jump_window
-            jump_step = np.maximum(1, np.round((wlo + (whi - wlo) * u[:, 7]) * steps))
-            # u[:, 11] < 1 always, so the default probability 1 changes no episode of the suite
-            jumps = u[:, 11] < cfg.jump_probability
-            self.jump_step[index] = np.where(jumps, jump_step, -1).astype(np.int64)
-            alo, ahi = np.deg2rad(cfg.jump_angle_range_deg)
-            angle = (alo + (ahi - alo) * u[:, 8]) * np.where(u[:, 9] < 0.5, -1.0, 1.0)
             reach = target - start
-            side = perpendicular_directions(
-                reach / np.linalg.norm(reach, axis=-1, keepdims=True), u[:, 10]
-            )
-            side *= np.linalg.norm(reach, axis=-1, keepdims=True)
-            self.jump_target[index] = (
-                start + np.cos(angle)[:, None] * reach + np.sin(angle)[:, None] * side
+            length = np.linalg.norm(reach, axis=-1, keepdims=True)
+            side = perpendicular_directions(reach / length, draws.plane) * length
+            self.jump_step[index], self.jump_target[index] = cfg.target_jump.draw(
+                draws, start, reach, steps, side
             )
         if cfg.perturbation:
-            wlo, whi = cfg.perturbation_window
-            self.pulse_step[index] = np.round((wlo + (whi - wlo) * u[:, 7]) * steps).astype(
-                np.int64
-            )
-            self.pulse_direction[index] = unit_directions(dim, u[:, 8], u[:, 9])
+            self.pulse_step[index] = cfg.perturbation.onset_steps(draws, steps)
+            self.pulse_direction[index] = cfg.perturbation.directions(draws, dim)
         self.target_scaled[index] = self.target[index] * self.scale[0, index]
         self.cost_coef[index] = -cfg.weights.cost_weight * cfg.control_step / self.cost_norm[index]
         self.inv_steps[index] = 1.0 / steps
@@ -494,7 +461,7 @@ class PointReachBatch:
                     f"options['duration'] must be <= duration_range max {cfg.duration_range[1]} s"
                 )
             if cfg.perturbation:
-                cfg.check_pulse_fits(duration, "options['duration']")
+                cfg.perturbation.check_fits(duration, "options['duration']")
         amplitude = np.linalg.norm(np.asarray(target) - np.asarray(start), axis=-1)
         if np.any(amplitude <= 0):
             raise ValueError("options['start'] and options['target'] must differ (amplitude > 0)")
@@ -796,25 +763,7 @@ class PointReachEnv(HorizonSpec, gym.Env):
         self.render_mode = render_mode
         self._width = checks.integer("width", width, 16, 4096)
         self._height = checks.integer("height", height, 16, 4096)
-        self.config = PointReachConfig(
-            dim=dim,
-            cost_order=cost_order,
-            amplitude_range=tuple(amplitude_range),
-            start_range=tuple(start_range),
-            duration_range=tuple(duration_range),
-            control_step=control_step,
-            action_scale=action_scale,
-            weights=RewardWeights(cost_weight, terminal_weight, progress_weight),
-            target_jump=bool(target_jump),
-            jump_window=tuple(jump_window),
-            jump_angle_range_deg=tuple(jump_angle_range_deg),
-            jump_probability=jump_probability,
-            perturbation=bool(perturbation),
-            perturbation_force=perturbation_force,
-            perturbation_window=tuple(perturbation_window),
-            perturbation_ramp=perturbation_ramp,
-            perturbation_hold=perturbation_hold,
-        )
+        self.config = PointReachConfig.from_env_kwargs(self._init_kwargs)
         # The single env keeps its own scalar state and trajectory; the batch draws episodes.
         self._batch = PointReachBatch(self.config, 1, record=False)
         bounds = np.repeat(self.config.observation_bounds(), dim)

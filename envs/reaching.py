@@ -240,47 +240,6 @@ for _name in (
 del _name
 
 
-def jump_step_probabilities(
-    jump_window: tuple[float, float], steps: int, jump_probability: float = 1.0
-) -> np.ndarray:
-    """P(the target jumps at step j), j = 0..steps, under the variants' draw.
-
-    The draw of both families' ``reset``: j = max(1, round((lo + (hi - lo) u) N)) with u
-    uniform, taken with probability ``jump_probability``; the rest (1 - sum) is "no jump". A
-    jump at step j moves the target when the step index becomes j (after j transitions).
-    """
-    steps = checks.integer("steps", steps, 1)
-    checks.interval("jump_window", jump_window, 0.0, 1.0)
-    checks.probability("jump_probability", jump_probability)
-    p = np.zeros(steps + 1)
-    lo, hi = (f * steps for f in jump_window)
-    if hi - lo <= 1e-12 * steps:
-        p[max(1, round(lo))] = 1.0
-    else:
-        j = np.arange(steps + 1)
-        overlap = np.minimum(j + 0.5, hi) - np.maximum(j - 0.5, lo)
-        p = np.maximum(overlap, 0.0) / (hi - lo)
-        p[1] += p[0]
-        p[0] = 0.0
-    return p * jump_probability
-
-
-def jump_shift_moments(jump_angle_range_deg: tuple[float, float]) -> tuple[float, float, float]:
-    """Moments of a jump's move of the target, in units of A: (E[c - 1], E[(c - 1)^2], E[s^2]).
-
-    The jump rotates the start-target vector by an angle a drawn uniformly from
-    ``jump_angle_range_deg`` (either sign): the target moves by (c - 1) A along the reach
-    and s A sideways, with c = cos a and s = +-sin a (mean 0 sideways).
-    """
-    lo, hi = np.deg2rad(jump_angle_range_deg)
-    if hi - lo < 1e-9:
-        mean_cos, mean_cos2 = np.cos(lo), np.cos(lo) ** 2
-    else:
-        mean_cos = (np.sin(hi) - np.sin(lo)) / (hi - lo)
-        mean_cos2 = 0.5 + (np.sin(2 * hi) - np.sin(2 * lo)) / (4 * (hi - lo))
-    return float(mean_cos - 1.0), float(mean_cos2 - 2 * mean_cos + 1.0), float(1.0 - mean_cos2)
-
-
 class HorizonSpec:
     """Mixin of the suite's environments: ``spec`` as ``gym.make``/``gym.make_vec`` set it,
     with ``max_episode_steps`` filled in by the environment's ``max_episode_steps`` (its

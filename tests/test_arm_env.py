@@ -544,10 +544,10 @@ def test_perturbation_is_a_force_pulse_on_the_hand():
 
 def test_perturbation_shapes_follow_the_config():
     env = ArmReachEnv(perturbation=True, perturbation_force=2.0, perturbation_hold=0.0)
-    assert env.config.pulse_duration == pytest.approx(0.04)
-    assert env.config.pulse_force(0.02) == pytest.approx(2.0)
-    assert env.config.pulse_force(0.01) == pytest.approx(1.0)
-    assert env.config.pulse_force(0.05) == 0.0
+    assert env.config.perturbation.duration == pytest.approx(0.04)
+    assert env.config.perturbation.force_at(0.02) == pytest.approx(2.0)
+    assert env.config.perturbation.force_at(0.01) == pytest.approx(1.0)
+    assert env.config.perturbation.force_at(0.05) == 0.0
 
 
 # --------------------------------------------------------------------------------------------

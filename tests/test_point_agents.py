@@ -265,9 +265,9 @@ def test_jump_lq_solution_is_the_scenario_optimum():
 
 def test_jump_statistics_match_the_environment_draws():
     from envs.point_reach import PointReachBatch, PointReachConfig
-    from envs.reaching import DRAWS_PER_EPISODE, jump_shift_moments, jump_step_probabilities
+    from envs.reaching import DRAWS_PER_EPISODE
 
-    cfg = PointReachConfig(
+    cfg = PointReachConfig.from_kwargs(
         dim=3,
         duration_range=(0.37, 0.37),
         target_jump=True,
@@ -278,7 +278,7 @@ def test_jump_statistics_match_the_environment_draws():
     copies = 40000
     batch = PointReachBatch(cfg, copies, record=False)
     batch.reset(np.arange(copies), np.random.default_rng(0).random((copies, DRAWS_PER_EPISODE)))
-    probabilities = jump_step_probabilities(cfg.jump_window, 37, cfg.jump_probability)
+    probabilities = cfg.target_jump.step_probabilities(37)
     assert probabilities.sum() == pytest.approx(0.7, rel=1e-12)
     counts = np.bincount(batch.jump_step[batch.jump_step >= 0], minlength=38) / copies
     se = np.sqrt(probabilities * (1 - probabilities) / copies)
@@ -290,7 +290,7 @@ def test_jump_statistics_match_the_environment_draws():
     along = np.einsum("bd,bd->b", moved, unit)
     side = moved - along[:, None] * unit
     draws = (along, along**2, np.einsum("bd,bd->b", side, side))
-    for value, sample in zip(jump_shift_moments(cfg.jump_angle_range_deg), draws):
+    for value, sample in zip(cfg.target_jump.shift_moments(), draws):
         assert abs(sample.mean() - value) <= 4 * sample.std() / np.sqrt(len(sample))
     assert np.abs(side.mean(axis=0)).max() <= 4 * side.std() / np.sqrt(len(side))
 
@@ -378,7 +378,7 @@ def test_jump_lq_solution_refuses_bad_statistics(bad, match):
     [((0.5, 0.2), 10, "jump_window"), ((0.1, 1.5), 10, "jump_window"), ((0.1, 0.4), 0, "steps")],
 )
 def test_jump_step_probabilities_refuse_bad_arguments(window, steps, match):
-    from envs.reaching import jump_step_probabilities
+    from envs.variants import TargetJump
 
     with pytest.raises(ValueError, match=match):
-        jump_step_probabilities(window, steps)
+        TargetJump(window=window).step_probabilities(steps)
