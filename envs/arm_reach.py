@@ -35,14 +35,18 @@ from envs.arm_render import (  # noqa: F401  (offscreen_renderer, select_gl_back
     select_gl_backend,
 )
 from envs.metrics import metric_keys, movement_metrics
-from envs.reaching import (
+from envs.reaching import (  # noqa: F401  (MAX_STEPS: re-exported)
+    MAX_STEPS,
     SPEED_TOLERANCE,
+    EpisodeMetrics,
+    EpisodeTrajectory,
     HorizonSpec,
-    LazyDict,
     RewardWeights,
+    control_steps,
     cost_normaliser,
     draw_uniforms,
     reward_term_names,
+    step_reward,
 )
 from envs.task_config import KeywordConfig, fixed
 from envs.variants import Draws, ForcePulse, TargetJump, variant_metric_keys
@@ -67,8 +71,6 @@ POSITION_TOLERANCE = 0.005
 AMPLITUDE_SCALE = 0.10
 #: The shortest reach (m) that ``reset(options=...)`` accepts (it bounds the observation).
 MIN_AMPLITUDE = 0.01
-#: The most control steps an episode may have (movement plus hold).
-MAX_STEPS = 1000
 #: Peak force (N) of the perturbation pulse on the hand.
 PERTURBATION_FORCE = 4.0
 
@@ -233,19 +235,7 @@ class ArmReachConfig(KeywordConfig):
 
     def steps_for(self, duration: float, name: str = "duration", minimum: int = 3) -> int:
         """Control steps of ``duration`` s (a whole number, at least ``minimum``)."""
-        count = duration / self.control_step
-        steps = round(count)
-        if abs(count - steps) > 1e-9 * max(1.0, count):
-            raise ValueError(
-                f"{name} must be a whole number of control steps of {self.control_step} s, "
-                f"got {duration}"
-            )
-        if not minimum <= steps <= MAX_STEPS:
-            raise ValueError(
-                f"{name} must give {minimum}..{MAX_STEPS} control steps of {self.control_step} "
-                f"s, got {duration} s ({steps} steps)"
-            )
-        return steps
+        return control_steps(duration, self.control_step, name, minimum)
 
     @property
     def hold_steps(self) -> int:
@@ -412,26 +402,6 @@ def _trajectory_arrays(
         "jerk": np.concatenate([table[1:, 6:8], np.full((1, 2), np.nan)]),
         "target": table[:, 8:10],
     }
-
-
-class EpisodeMetrics(LazyDict):
-    """``info["metrics"]`` of one episode: a dict of Python floats computed when first read.
-
-    A :class:`envs.reaching.LazyDict`: the smoothness metrics cost about a quarter of an
-    episode of steps, so training loops that never read them do not pay for them.
-    """
-
-    __slots__ = ()
-
-
-class EpisodeTrajectory(LazyDict):
-    """``info["trajectory"]`` of one episode: a dict of arrays built when first read.
-
-    ``max_steps + 1`` rows for every episode of an environment (NaN after the episode's last
-    sample), so that Gymnasium's vector environments can stack the episodes of their copies.
-    """
-
-    __slots__ = ()
 
 
 # --------------------------------------------------------------------------------------------
@@ -968,7 +938,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             )
         else:
             reward_terminal = 0.0
-        reward = reward_jerk + reward_terminal + reward_progress
+        reward = step_reward(reward_jerk, reward_terminal, reward_progress)
         self._return += reward
         if clipped:
             self._clipped += clipped

@@ -20,16 +20,20 @@ from gymnasium import spaces
 from envs import checks, point_render
 from envs.analytic import chain_integrator, derivative_name, min_derivative_shape
 from envs.metrics import metric_keys, movement_metrics
-from envs.reaching import (
+from envs.reaching import (  # noqa: F401  (MAX_STEPS: re-exported)
+    MAX_STEPS,
     POSITION_TOLERANCE,
     SPEED_TOLERANCE,
+    EpisodeMetrics,
+    EpisodeTrajectory,
     HorizonSpec,
-    LazyDict,
     RewardWeights,
+    control_steps,
     cost_normaliser,
     draw_uniforms,
     perpendicular_directions,
     reward_term_names,
+    step_reward,
     terminal_scale,
     unit_directions,
 )
@@ -44,8 +48,6 @@ START_RANGE = (-0.10, 0.10)
 DURATION = 0.5
 #: Default control step (s): the action is held constant over it.
 CONTROL_STEP = 0.01
-#: The most control steps an episode may have (the longest ``duration_range`` allowed).
-MAX_STEPS = 1000
 #: Mass (kg) of the point that a perturbation force pushes.
 POINT_MASS = 1.0
 
@@ -112,19 +114,7 @@ class PointReachConfig(KeywordConfig):
 
     def steps_for(self, duration: float, name: str = "duration") -> int:
         """Number of control steps of a movement of ``duration`` s (a whole number >= order)."""
-        count = duration / self.control_step
-        steps = round(count)
-        if abs(count - steps) > 1e-9 * max(1.0, count):
-            raise ValueError(
-                f"{name} must be a whole number of control steps of {self.control_step} s, "
-                f"got {duration}"
-            )
-        if not self.cost_order <= steps <= MAX_STEPS:
-            raise ValueError(
-                f"{name} must give {self.cost_order}..{MAX_STEPS} control steps of "
-                f"{self.control_step} s, got {duration} s ({steps} steps)"
-            )
-        return steps
+        return control_steps(duration, self.control_step, name, self.cost_order)
 
     @property
     def max_steps(self) -> int:
@@ -231,27 +221,18 @@ def _metrics_values(arguments, scatter: tuple[np.ndarray, int] | None) -> dict[s
     return out
 
 
-class EpisodeMetrics(LazyDict):
-    """``info["metrics"]``: a dict (:class:`envs.reaching.LazyDict`) computed when first read.
-
-    Of Python floats for one episode (``scatter=None``, JSON-serialisable), or of arrays of
+def point_metrics(
+    config: PointReachConfig, arguments, scatter: tuple[np.ndarray, int] | None = None
+) -> EpisodeMetrics:
+    """``info["metrics"]`` of :func:`episode_metrics`'s ``arguments`` (or a function of none
+    that returns them): of Python floats for one episode (``scatter=None``), or of arrays of
     length ``scatter[1]`` holding the episodes at positions ``scatter[0]`` (zeros elsewhere),
-    each with its mask ``_<key>``, in a vector environment. ``arguments`` are those of
-    :func:`episode_metrics`, or a function that returns them.
+    each with its mask ``_<key>``, in a vector environment.
     """
-
-    __slots__ = ()
-
-    def __init__(
-        self,
-        config: PointReachConfig,
-        arguments,
-        scatter: tuple[np.ndarray, int] | None = None,
-    ):
-        keys = episode_metric_keys(config)
-        if scatter is not None:
-            keys = tuple(name for key in keys for name in (key, f"_{key}"))
-        super().__init__(keys, partial(_metrics_values, arguments, scatter))
+    keys = episode_metric_keys(config)
+    if scatter is not None:
+        keys = tuple(name for key in keys for name in (key, f"_{key}"))
+    return EpisodeMetrics(keys, partial(_metrics_values, arguments, scatter))
 
 
 def _single_episode_arguments(config, trajectory, target, summary) -> tuple:
@@ -307,21 +288,17 @@ def _trajectory_arrays(samples: list, step: float, order: int, rows: int) -> dic
     return out
 
 
-class EpisodeTrajectory(LazyDict):
-    """``info["trajectory"]`` of one episode: a dict of arrays built when first read.
+def point_trajectory(samples: list, step: float, order: int, rows: int) -> EpisodeTrajectory:
+    """``info["trajectory"]`` of one episode from its (state, input, target) samples.
 
     ``t`` (T,), ``pos``, ``vel``, ``acc``, ``jerk``, ``input`` (the n-th derivative held over
     the step that starts at each sample; NaN at the end) and ``target`` (T, dim), with
-    T = ``max_steps + 1`` rows for every episode of an environment (the rows after the
-    episode's last sample are NaN), so that Gymnasium's vector environments can stack the
-    episodes of their copies. For cost order 3 ``jerk`` is the input; for order 2 it is NaN
-    (the jerk of a piecewise constant acceleration is a train of impulses).
+    T = ``rows`` = ``max_steps + 1``. For cost order 3 ``jerk`` is the input; for order 2 it
+    is NaN (the jerk of a piecewise constant acceleration is a train of impulses).
     """
-
-    __slots__ = ()
-
-    def __init__(self, samples: list, step: float, order: int, rows: int):
-        super().__init__(TRAJECTORY_KEYS, partial(_trajectory_arrays, samples, step, order, rows))
+    return EpisodeTrajectory(
+        TRAJECTORY_KEYS, partial(_trajectory_arrays, samples, step, order, rows)
+    )
 
 
 class PointReachBatch:
@@ -545,7 +522,7 @@ class PointReachBatch:
             reward_terminal = np.where(done, -weights.terminal_weight * squared, 0.0)
         else:
             reward_terminal = np.zeros(self.copies)
-        reward = reward_cost + reward_terminal + reward_progress
+        reward = step_reward(reward_cost, reward_terminal, reward_progress)
         self.returns += reward
         self.clipped += n_clipped
         obs = self._observation(error, k)
@@ -612,7 +589,7 @@ class PointReachBatch:
             self.jump_step[index],
             self.pulse_step[index],
         )
-        return EpisodeMetrics(self.config, arguments, (np.asarray(index), self.copies))
+        return point_metrics(self.config, arguments, (np.asarray(index), self.copies))
 
 
 class PointReachEnv(HorizonSpec, gym.Env):
@@ -876,7 +853,7 @@ class PointReachEnv(HorizonSpec, gym.Env):
         reward_progress = self._progress_weight * (potential - self._potential)
         self._potential = potential
         reward_terminal = -self._terminal_weight * math.hypot(*errors) ** 2 if done else 0.0
-        reward = reward_cost + reward_terminal + reward_progress
+        reward = step_reward(reward_cost, reward_terminal, reward_progress)
         self._return += reward
         self._clipped += clipped
         errors.append(1.0 - k * self._step_fraction)
@@ -890,14 +867,14 @@ class PointReachEnv(HorizonSpec, gym.Env):
         info["clipped_actions"] = clipped
         if done:
             self._needs_reset = True
-            trajectory = EpisodeTrajectory(
+            trajectory = point_trajectory(
                 self._trajectory, self._h, self._order, self._trajectory_rows
             )
             info["trajectory"] = trajectory
             arguments = partial(
                 _single_episode_arguments, self.config, trajectory, target, self._summary()
             )
-            info["metrics"] = EpisodeMetrics(self.config, arguments)
+            info["metrics"] = point_metrics(self.config, arguments)
         if self.render_mode == "human":
             self.render()
         return obs, reward, done, False, info

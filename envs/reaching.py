@@ -37,6 +37,8 @@ DRAWS_PER_EPISODE = 12
 POSITION_TOLERANCE = 0.01
 #: ... and terminal speed within this fraction of the minimum-jerk peak speed 1.875 A/D.
 SPEED_TOLERANCE = 0.05
+#: The most control steps an episode may have, in every family.
+MAX_STEPS = 1000
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,29 @@ class RewardWeights:
 def reward_term_names(order: int) -> tuple[str, str, str]:
     """``('reward_jerk', 'reward_terminal', 'reward_progress')`` for order 3, and so on."""
     return (f"reward_{derivative_name(order)}", "reward_terminal", "reward_progress")
+
+
+def control_steps(
+    duration: float, control_step: float, name: str, minimum: int, maximum: int = MAX_STEPS
+) -> int:
+    """Control steps of ``duration`` s: a whole number in ``minimum..maximum``, else ValueError."""
+    count = duration / control_step
+    steps = round(count)
+    if abs(count - steps) > 1e-9 * max(1.0, count):
+        raise ValueError(
+            f"{name} must be a whole number of control steps of {control_step} s, got {duration}"
+        )
+    if not minimum <= steps <= maximum:
+        raise ValueError(
+            f"{name} must give {minimum}..{maximum} control steps of {control_step} s, "
+            f"got {duration} s ({steps} steps)"
+        )
+    return steps
+
+
+def step_reward(cost_term, terminal_term, progress_term):
+    """The reward of a step: the sum of its three named terms (floats or arrays alike)."""
+    return cost_term + terminal_term + progress_term
 
 
 def cost_normaliser(order: int, amplitude, duration) -> np.ndarray:
@@ -238,6 +263,27 @@ for _name in (
 ):
     setattr(LazyDict, _name, _filling(_name))
 del _name
+
+
+class EpisodeMetrics(LazyDict):
+    """``info["metrics"]`` at an episode's end: a dict of its metrics, computed when first read.
+
+    Of Python floats for one episode (JSON-serialisable); in a vector environment of arrays
+    over its copies, each key ``k`` followed by its mask ``_k``. The smoothness metrics cost
+    about a quarter of an episode of steps, so loops that never read them do not pay for them.
+    """
+
+    __slots__ = ()
+
+
+class EpisodeTrajectory(LazyDict):
+    """``info["trajectory"]`` at an episode's end: a dict of arrays built when first read.
+
+    ``max_steps + 1`` rows for every episode of an environment (NaN after the episode's last
+    sample), so that Gymnasium's vector environments can stack the episodes of their copies.
+    """
+
+    __slots__ = ()
 
 
 class HorizonSpec:
