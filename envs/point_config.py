@@ -1,0 +1,139 @@
+"""The point-mass task's configuration: its constants and :class:`PointReachConfig`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import factorial
+from typing import ClassVar
+
+import numpy as np
+
+from envs import checks
+from envs.analytic import min_derivative_shape
+from envs.reaching import MAX_STEPS, RewardWeights, control_steps
+from envs.task_config import KeywordConfig
+from envs.variants import ForcePulse, TargetJump
+
+__all__ = [
+    "AMPLITUDE_RANGE",
+    "CONTROL_STEP",
+    "DURATION",
+    "MAX_STEPS",
+    "POINT_MASS",
+    "START_RANGE",
+    "PointReachConfig",
+    "peak_normalised_input",
+]
+
+#: Default amplitude range (m) of a reach.
+AMPLITUDE_RANGE = (0.05, 0.30)
+#: Default range (m) of each coordinate of the start position.
+START_RANGE = (-0.10, 0.10)
+#: Default movement duration (s).
+DURATION = 0.5
+#: Default control step (s): the action is held constant over it.
+CONTROL_STEP = 0.01
+#: Mass (kg) of the point that a perturbation force pushes.
+POINT_MASS = 1.0
+
+
+def peak_normalised_input(order: int) -> float:
+    """max over s of |P_n^(n)(s)|: peak optimal input in units A/D^n (60 for jerk)."""
+    s = np.linspace(0.0, 1.0, 2001)
+    return float(np.abs(min_derivative_shape(order, s)[order]).max())
+
+
+@dataclass(frozen=True)
+class PointReachConfig(KeywordConfig):
+    """Validated constructor arguments of the point-mass task (see :class:`PointReachEnv`).
+
+    ``target_jump`` and ``perturbation`` hold the task's variants (or None);
+    :meth:`from_kwargs` builds the configuration from the environment's flat keywords.
+    """
+
+    WEIGHTS: ClassVar[RewardWeights] = RewardWeights(terminal_weight=1000.0)
+    VARIANTS: ClassVar[tuple] = (TargetJump(), ForcePulse(force=1.0))
+
+    dim: int = 2
+    cost_order: int = 3
+    amplitude_range: tuple[float, float] = AMPLITUDE_RANGE
+    start_range: tuple[float, float] = START_RANGE
+    duration_range: tuple[float, float] = (DURATION, DURATION)
+    control_step: float = CONTROL_STEP
+    action_scale: float = 2.0
+    weights: RewardWeights = WEIGHTS
+    target_jump: TargetJump | None = None
+    perturbation: ForcePulse | None = None
+
+    def __post_init__(self) -> None:
+        checks.integer("dim", self.dim, 1, 3)
+        checks.order(self.cost_order, "cost_order")
+        lo, hi = checks.interval("amplitude_range", self.amplitude_range, 0.0)
+        if lo <= 0:
+            raise ValueError(f"amplitude_range must have min > 0, got {self.amplitude_range!r}")
+        checks.interval("start_range", self.start_range)
+        dlo, dhi = checks.interval("duration_range", self.duration_range, 0.0)
+        h = checks.positive("control_step", self.control_step)
+        if dlo <= 0:
+            raise ValueError(f"duration_range must have min > 0, got {self.duration_range!r}")
+        self.steps_for(dlo, "duration_range")
+        self.steps_for(dhi, "duration_range")
+        checks.positive("action_scale", self.action_scale)
+        if not isinstance(self.weights, RewardWeights):
+            raise ValueError(f"weights must be a RewardWeights, got {self.weights!r}")
+        self.check_variants()
+        if self.target_jump and self.dim < 2:
+            raise ValueError("target_jump needs dim 2 or 3 (the target jumps sideways)")
+        pulse = self.perturbation
+        if pulse:
+            if self.cost_order != 3:
+                raise ValueError("perturbation needs cost_order 3 (a force pulse has finite jerk)")
+            for name, value in (
+                ("perturbation_ramp", pulse.ramp),
+                ("perturbation_hold", pulse.hold),
+            ):
+                if abs(value / h - round(value / h)) > 1e-9:
+                    raise ValueError(f"{name} must be a whole number of control steps ({h} s)")
+            for duration in (dlo, dhi):
+                pulse.check_fits(duration, "duration_range")
+
+    def steps_for(self, duration: float, name: str = "duration") -> int:
+        """Number of control steps of a movement of ``duration`` s (a whole number >= order)."""
+        return control_steps(duration, self.control_step, name, self.cost_order)
+
+    @property
+    def max_steps(self) -> int:
+        """Control steps of the longest episode (``duration_range`` max): the horizon."""
+        return self.steps_for(self.duration_range[1])
+
+    @property
+    def pulse_profile(self) -> np.ndarray:
+        """Jerk (m/s^3) that the trapezoidal force pulse adds at each step (unit direction)."""
+        pulse = self.perturbation
+        ramp = round(pulse.ramp / self.control_step)
+        hold = round(pulse.hold / self.control_step)
+        slope = pulse.force / (POINT_MASS * pulse.ramp)
+        return np.concatenate([np.full(ramp, slope), np.zeros(hold), np.full(ramp, -slope)])
+
+    def observation_bounds(self) -> np.ndarray:
+        """Finite bounds on |e_k| (dimensionless state error) that no action sequence can leave.
+
+        In units of A and D, |u| <= U = action_scale * peak and the pulse adds at most W, so
+        |e_k(t)| <= E_k + (U + W) / (n - k)! over t <= 1, with E_0 = 1 (3 after a jump).
+        """
+        n = self.cost_order
+        drive = self.action_scale * peak_normalised_input(n)
+        if self.perturbation:
+            worst = (
+                self.perturbation.force
+                / (POINT_MASS * self.perturbation.ramp)
+                * self.duration_range[1] ** 3
+                / self.amplitude_range[0]
+            )
+            drive += worst
+        start_error = 3.0 if self.target_jump else 1.0
+        bounds = [start_error + drive / factorial(n)]
+        bounds += [drive / factorial(n - k) for k in range(1, n)]
+        for k in range(n):  # E_0 carried into higher derivatives adds nothing (rest start)
+            bounds[k] = bounds[k] * 1.5 + 1.0  # margin for round-off and float32
+        return np.asarray(bounds)
