@@ -28,6 +28,7 @@ the re-planning itself (on the hand's position, velocity and acceleration).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -209,7 +210,7 @@ class FeedbackAgent(ArmAgent):
     def __init__(self, config: ArmReachConfig):
         super().__init__(config)
         self.phi, self.gamma = chain_integrator(3, self.step)
-        self._external: dict[int, dict[str, Any]] = {}  # row -> what the row has seen
+        self._external: dict[int, int | None] = {}  # row -> the step its push first showed
 
     def hand_jerk(self, obs: ArmObservation, state, target, moving, first) -> np.ndarray:
         """The hand jerk (B, 2) of the coming step: the re-planned law's first move.
@@ -265,6 +266,16 @@ class FeedbackAgent(ArmAgent):
         return wanted
 
 
+@dataclass
+class JumpMemory:
+    """What ``informed`` has seen of one row's target: where it was first, and whether it moved."""
+
+    target: np.ndarray
+    #: The reach's direction at the start (the hedge's axis).
+    reach: np.ndarray
+    jumped: bool = False
+
+
 class InformedAgent(FeedbackAgent):
     """``feedback`` that also knows the task's published statistics: it hedges before a target
     jump and cancels the rest of a push.
@@ -299,7 +310,7 @@ class InformedAgent(FeedbackAgent):
 
     def __init__(self, config: ArmReachConfig):
         super().__init__(config)
-        self._jumps: dict[int, dict[str, Any]] = {}
+        self._jumps: dict[int, JumpMemory] = {}
         pulse = config.perturbation
         if pulse:
             self.detection = self.DETECTION * pulse.force
@@ -320,32 +331,31 @@ class InformedAgent(FeedbackAgent):
             seen = self._jumps.get(i)
             if first[i] or seen is None:
                 reach = reach_direction(obs.hand_error[i])
-                seen = {"target": target[i].copy(), "reach": reach, "jumped": False}
+                seen = JumpMemory(target[i].copy(), reach)
                 self._jumps[i] = seen
-            elif np.abs(target[i] - seen["target"]).max() > self.JUMP_DETECTION:
-                seen["jumped"] = True
-            if seen["jumped"]:
+            elif np.abs(target[i] - seen.target).max() > self.JUMP_DETECTION:
+                seen.jumped = True
+            if seen.jumped:
                 continue
             amplitude, duration = obs.amplitude[i], obs.duration[i]
             scale = np.array([1.0, duration, duration**2])[:, None] / amplitude
             error = state[:, i] * scale  # units of A and D
             gains, offsets, *_ = self._hedge(steps)
-            normalised = -gains[k] @ error - offsets[k] * seen["reach"]
+            normalised = -gains[k] @ error - offsets[k] * seen.reach
             jerk[i] = normalised * amplitude / duration**3
         return jerk
 
     def external_next(self, i, external, first, k):
         # The pulse's phase follows the step index (a second call for the same step answers
         # the same): the push showed first at step ``start``, one step after it began.
-        seen = self._external.get(i)
-        if first or seen is None:
-            seen = {"start": None}
-            self._external[i] = seen
-        if seen["start"] is None or k < seen["start"]:
+        if first:
+            self._external[i] = None
+        start = self._external.get(i)
+        if start is None or k < start:
             if first or np.linalg.norm(external) <= self.detection:
                 return external
-            seen["start"] = k
-        j = k - seen["start"] + 1
+            start = self._external[i] = k
+        j = k - start + 1
         if j + 1 >= len(self._shape) or self._shape[j] <= 0.0:
             return np.zeros(2)
         return external * (self._shape[j + 1] / self._shape[j])

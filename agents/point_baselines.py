@@ -9,6 +9,7 @@ with D = 1, A = 1 and step 1/N, and its input is mapped to the action by the act
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
 
@@ -288,6 +289,26 @@ def optimal_action_gains(config: PointReachConfig, steps: int) -> np.ndarray:
     return -np.asarray(gains) / (config.action_scale * peak_normalised_input(config.cost_order))
 
 
+@dataclass
+class EpisodeMemory:
+    """What the ``optimal`` agent has seen of one row's episode so far."""
+
+    steps: int
+    #: The reach's direction at the start (for the hedge before a jump), None after a gap.
+    reach: np.ndarray | None
+    #: Whether the target has jumped (or the agent stopped hedging for it).
+    jumped: bool = False
+    #: Whether a push has shown, and the push's inputs still to come, one per step.
+    seen: bool = False
+    pushes: list = field(default_factory=list)
+    #: The last step answered: its index, observed error, applied input, push and answer.
+    step: int = -1
+    error: np.ndarray | None = None
+    input: np.ndarray | None = None
+    push: np.ndarray | None = None
+    value: np.ndarray | None = None
+
+
 class OptimalAgent(PointAgent):
     """The exact optimum of the environment's own reward (finite-horizon LQ, Riccati).
 
@@ -324,7 +345,7 @@ class OptimalAgent(PointAgent):
 
     def __init__(self, config: PointReachConfig):
         super().__init__(config)
-        self._memory: dict[int, dict[str, Any]] = {}
+        self._memory: dict[int, EpisodeMemory] = {}
         self._jump_solutions: dict[int, tuple] = {}
         self._chains: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._tracks = config.target_jump or config.perturbation
@@ -387,43 +408,44 @@ class OptimalAgent(PointAgent):
         plays the nominal law from there.
         """
         memory = self._memory.get(i)
-        known = memory is not None and memory["steps"] == steps and not first
-        if known and memory["step"] == k and np.array_equal(memory["error"], error):
-            return memory["value"]
+        known = memory is not None and memory.steps == steps and not first
+        if known and memory.step == k and np.array_equal(memory.error, error):
+            return memory.value
         if first:
             reach = reach_direction(error[0])
-            memory = {"steps": steps, "reach": reach, "jumped": False, "pushes": [], "seen": False}
-        elif not known or memory["step"] != k - 1:
-            memory = {"steps": steps, "reach": None, "jumped": True, "pushes": [], "seen": True}
+            memory = EpisodeMemory(steps, reach)
+        elif not known or memory.step != k - 1:
+            memory = EpisodeMemory(steps, None, jumped=True, seen=True)
         else:
             phi, gamma = self._chain(steps)
-            total = memory["input"] + memory["push"]
-            departure = error - (phi @ memory["error"] + np.outer(gamma, total))
+            total = memory.input + memory.push
+            departure = error - (phi @ memory.error + np.outer(gamma, total))
             tolerance = self.DEPARTURE_TOLERANCE
             cfg = self.config
-            if cfg.perturbation and not memory["seen"]:
+            if cfg.perturbation and not memory.seen:
                 lo, hi = self._window(cfg.perturbation.window, steps, 0, 1)
                 # A jump moves only the position error; a push's first step moves them all.
                 if lo <= k <= hi and np.abs(departure[-1]).max() > tolerance:
                     first_step = gamma @ departure / (gamma @ gamma)
-                    memory["pushes"] = [first_step * c for c in self._pulse_shape[1:]]
-                    memory["seen"] = True
+                    memory.pushes = [first_step * c for c in self._pulse_shape[1:]]
+                    memory.seen = True
                     departure = departure - np.outer(gamma, first_step)
-            if cfg.target_jump and not memory["jumped"]:
+            if cfg.target_jump and not memory.jumped:
                 lo, hi = self._window(cfg.target_jump.window, steps, 1, 0)
                 if lo <= k <= hi and np.abs(departure[0]).max() > tolerance:
-                    memory["jumped"] = True
-        push = memory["pushes"].pop(0) if memory["pushes"] else np.zeros(self.dim)
-        if self.config.target_jump and not memory["jumped"]:
+                    memory.jumped = True
+        push = memory.pushes.pop(0) if memory.pushes else np.zeros(self.dim)
+        if self.config.target_jump and not memory.jumped:
             gains, offsets, *_ = self._jump_solution(steps)
-            value = -gains[k] @ error - offsets[k] * memory["reach"]
+            value = -gains[k] @ error - offsets[k] * memory.reach
         else:
             gains, _ = self._solution(steps)
             value = -gains[k] @ error
         value = value - push
         # What the environment applies (the action is clipped to [-1, 1]).
         applied = np.clip(value / self.input_per_action, -1.0, 1.0) * self.input_per_action
-        memory.update(step=k, error=error.copy(), input=applied, push=push, value=value)
+        memory.step, memory.error, memory.input = k, error.copy(), applied
+        memory.push, memory.value = push, value
         self._memory[i] = memory
         return value
 
