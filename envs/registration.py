@@ -1,4 +1,7 @@
-"""Registration of the suite under the ``MinJerk`` namespace (string entry points: lazy).
+"""Registration of the suite's tasks (``envs.tasks.TASKS``) under the ``MinJerk`` namespace.
+
+Entry points are strings, so an environment's module (MuJoCo for the arm) is imported only
+when one is made. ``POINT_TASKS``, ``ARM_TASKS`` and the id tuples are read off the table.
 
 The ids register no ``max_episode_steps``: every episode ends by itself (``terminated``) at
 its horizon, the longest episode that its ``duration_range`` (and the arm's
@@ -14,49 +17,35 @@ importing MuJoCo). ``gym.make(id, max_episode_steps=k)`` still adds Gymnasium's
 
 from __future__ import annotations
 
+import importlib
 import inspect
 from typing import Any
 
 import gymnasium as gym
 
-NAMESPACE = "MinJerk"
-_POINT = "envs.point_reach:PointReachEnv"
-_POINT_VECTOR = "envs.point_reach_vector:PointReachVectorEnv"
-_ARM = "envs.arm_reach:ArmReachEnv"
+from envs.tasks import FAMILY_CONFIGS, NAMESPACE, TASKS, register_spec, task_spec
 
-#: id -> kwargs of the point-mass tasks. The variants need a wider action range: the feedback
-#: correction after a jump or a push is several times the nominal peak jerk.
-POINT_TASKS: dict[str, dict] = {
-    "PointReach1D-v0": {"dim": 1},
-    "PointReach2D-v0": {"dim": 2},
-    "PointReach3D-v0": {"dim": 3},
-    "PointReach2D-TargetJump-v0": {"dim": 2, "target_jump": True, "action_scale": 8.0},
-    "PointReach2D-Perturbed-v0": {"dim": 2, "perturbation": True, "action_scale": 4.0},
-}
 
-#: id -> kwargs of the arm tasks (MuJoCo is imported only when one is made).
-ARM_TASKS: dict[str, dict] = {
-    "ArmReach-v0": {},
-    "ArmReach-TargetJump-v0": {"target_jump": True},
-    "ArmReach-Perturbed-v0": {"perturbation": True},
-}
+def _names(family: str) -> dict[str, dict]:
+    return {spec.name: dict(spec.kwargs) for spec in TASKS if spec.family == family}
+
+
+#: name (the id without its namespace) -> kwargs of the point-mass tasks of ``envs.tasks.TASKS``.
+POINT_TASKS: dict[str, dict] = _names("point")
+#: name -> kwargs of the arm tasks of ``envs.tasks.TASKS``.
+ARM_TASKS: dict[str, dict] = _names("arm")
 
 POINT_ENV_IDS = tuple(f"{NAMESPACE}/{name}" for name in POINT_TASKS)
 ARM_ENV_IDS = tuple(f"{NAMESPACE}/{name}" for name in ARM_TASKS)
-ENV_IDS = POINT_ENV_IDS + ARM_ENV_IDS
+#: Every id of the suite, in the order of ``envs.tasks.TASKS``.
+ENV_IDS = tuple(spec.id for spec in TASKS)
 
 
 def register_suite() -> None:
-    """Register every id once; a second call (or a second import) changes nothing."""
-    families = (
-        (POINT_TASKS, {"entry_point": _POINT, "vector_entry_point": _POINT_VECTOR}),
-        (ARM_TASKS, {"entry_point": _ARM}),
-    )
-    for tasks, entry in families:
-        for name, kwargs in tasks.items():
-            env_id = f"{NAMESPACE}/{name}"
-            if env_id not in gym.registry:
-                gym.register(id=env_id, kwargs=dict(kwargs), max_episode_steps=None, **entry)
+    """Register every id of ``envs.tasks.TASKS`` once; a second call (or a second import)
+    changes nothing."""
+    for spec in TASKS:
+        register_spec(spec)
 
 
 #: The constructor arguments that a task's horizon depends on (each configuration has some).
@@ -73,21 +62,15 @@ def max_episode_steps(env_id: str, **kwargs: Any) -> int:
     """Control steps of the longest episode of ``gym.make(env_id, **kwargs)``: its horizon.
 
     Computed from the constructor's defaults, the id's registered kwargs and ``kwargs`` by
-    the task's configuration class, without making the env: an unknown argument is a
+    the configuration class of the task's family, without making the env: an unknown argument is a
     ``TypeError`` and a bad duration, control step or hold a ``ValueError``, as the env
     would raise. Only the suite's ids (``ENV_IDS``) are known.
     """
     if env_id not in ENV_IDS:
         raise ValueError(f"env_id must be one of {ENV_IDS}, got {env_id!r}")
+    spec = task_spec(env_id)
     merged = {**gym.spec(env_id).kwargs, **kwargs}
-    if env_id in POINT_ENV_IDS:
-        from envs.point_reach import PointReachConfig, PointReachEnv
-
-        config_class, env_class = PointReachConfig, PointReachEnv
-    else:
-        from envs.arm_reach import ArmReachConfig, ArmReachEnv
-
-        config_class, env_class = ArmReachConfig, ArmReachEnv
+    env_class, config_class = _load(spec.entry_point), _load(FAMILY_CONFIGS[spec.family])
     arguments = inspect.signature(env_class).bind(**merged)
     arguments.apply_defaults()
     fields = {
@@ -96,3 +79,9 @@ def max_episode_steps(env_id: str, **kwargs: Any) -> int:
         if name in _HORIZON_ARGUMENTS and name in config_class.__dataclass_fields__
     }
     return config_class(**fields).max_steps
+
+
+def _load(target: str) -> Any:
+    """``"module:attribute"`` -> the attribute (the module imported on first use)."""
+    module, _, attribute = target.partition(":")
+    return getattr(importlib.import_module(module), attribute)
