@@ -1,21 +1,23 @@
 """``agents.make(name, env)``: one entry point for every agent of the suite.
 
 The registry is the one list of the agents: each :class:`AgentSpec` names an agent, the tasks
-it applies to (task families, or a predicate of the task's configuration), how it is built,
-its colour in the report's figures and a short description. Its order is the report's order.
-:func:`register` adds an agent and :func:`unregister` removes it.
+it applies to (task families, or a predicate of the task's :class:`envs.tasks.TaskSpec` and
+configuration), how it is built, its colour in the report's figures and a short description.
+Its order is the report's order. :func:`register` adds an agent and :func:`unregister` removes
+it. A task's family is its spec's (:func:`task_of`), never read off an id or a class name.
 """
 
 from __future__ import annotations
 
 import importlib
-import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
+
+from envs.tasks import TaskSpec, registered_spec, spec_from_config, task_spec
 
 
 @runtime_checkable
@@ -59,29 +61,26 @@ class _ActionSpaceOnly:
         self.action_space = action_space
 
 
-def is_variant(config: Any) -> bool:
-    """Whether a task's configuration jumps the target or pushes the effector mid-reach."""
-    return bool(getattr(config, "target_jump", False) or getattr(config, "perturbation", False))
+def task_of(env: Any, **kwargs: Any) -> TaskSpec:
+    """The :class:`envs.tasks.TaskSpec` of a task: from an id (``gym.make(env, **kwargs)``,
+    :func:`envs.tasks.task_spec`), or from an env instance or vector env (the spec of its id
+    where that is a task of the table or of ``register_task``; else derived from its
+    configuration)."""
+    if isinstance(env, str):
+        return task_spec(env, **kwargs)
+    base = getattr(env, "unwrapped", env)
+    env_id = getattr(getattr(env, "spec", None) or getattr(base, "spec", None), "id", None)
+    known = registered_spec(env_id)
+    if known is not None:
+        return known
+    entry = getattr(getattr(base, "spec", None), "entry_point", None)
+    return spec_from_config(env_id, getattr(base, "config", None), entry)
 
 
-def task_family(config: Any) -> str | None:
-    """``point`` or ``arm``: the suite's family of a task's configuration; None for others."""
-    from envs.point_reach import PointReachConfig
-
-    if isinstance(config, PointReachConfig):
-        return "point"
-    # an ArmReachConfig exists only once its module is loaded; importing it here would not
-    # change the answer
-    arm = sys.modules.get("envs.arm_reach")
-    if arm is not None and isinstance(config, arm.ArmReachConfig):
-        return "arm"
-    return None
-
-
-def _has_box_actions(config: Any) -> bool:
-    """Whether the task is a suite family or acts in a Gymnasium ``Box``."""
-    family = task_family(config)
-    return family is not None or isinstance(getattr(config, "action_space", None), gym.spaces.Box)
+def _has_box_actions(task: TaskSpec, config: Any) -> bool:
+    """Whether the task is of a suite family or acts in a Gymnasium ``Box``."""
+    box = isinstance(getattr(config, "action_space", None), gym.spaces.Box)
+    return task.family is not None or box
 
 
 def _load(target: str) -> Any:
@@ -114,7 +113,7 @@ class ByFamily:
     other: str | None = None
 
     def __call__(self, config: Any, env: Any, **options: Any) -> Agent:
-        target = self.classes.get(task_family(config) or "", self.other)
+        target = self.classes.get(task_of(env).family or "", self.other)
         if target is None:
             raise ValueError(f"no class for the task family of {config!r}")
         return _load(target)(config, **options)
@@ -124,24 +123,25 @@ class ByFamily:
 class AgentSpec:
     """One agent of the suite.
 
-    ``applies_to`` is a set of task families (``point``, ``arm``) or a predicate of the task's
+    ``applies_to`` is a set of task families (``point``, ``arm``: the ``family`` of the task's
+    spec, :func:`task_of`) or a predicate ``(task, config) -> bool`` of the task's spec and
     configuration (:func:`task_config`); ``build(config, env, **options)`` returns the agent
     (``options`` only where ``takes_options``); ``colour`` is its Matplotlib colour in the
     report; ``description`` is one short phrase.
     """
 
     name: str
-    applies_to: frozenset[str] | Callable[[Any], bool]
+    applies_to: frozenset[str] | Callable[[TaskSpec, Any], bool]
     build: Callable[..., Agent]
     colour: str
     description: str
     takes_options: bool = False
 
-    def applies(self, config: Any) -> bool:
-        """Whether the agent applies to the task of ``config``."""
+    def applies(self, task: TaskSpec, config: Any) -> bool:
+        """Whether the agent applies to the task of spec ``task`` and configuration ``config``."""
         if callable(self.applies_to):
-            return bool(self.applies_to(config))
-        return task_family(config) in self.applies_to
+            return bool(self.applies_to(task, config))
+        return task.family in self.applies_to
 
 
 def family_agent(name: str, colour: str, description: str, **classes: str) -> AgentSpec:
@@ -186,7 +186,7 @@ _BUILTIN = (
     ),
     AgentSpec(
         "ppo",
-        lambda config: True,
+        lambda task, config: True,
         _build_ppo,
         "tab:green",
         "a PPO policy (--model DIR; default: the task's reference policy)",
@@ -242,9 +242,10 @@ def agent_colour(name: str, default: str | None = None) -> str | None:
 
 def agents_for(env: Any) -> tuple[str, ...]:
     """The agent names that apply to a task (an instance, a vector env or an id), in report
-    order: each agent declares where it applies (:attr:`AgentSpec.applies_to`)."""
-    config = task_config(env)
-    return tuple(name for name, spec in _AGENTS.items() if spec.applies(config))
+    order: each agent declares where it applies (:attr:`AgentSpec.applies_to`), which is
+    read against the task's spec (:func:`task_of`)."""
+    task, config = task_of(env), task_config(env)
+    return tuple(name for name, spec in _AGENTS.items() if spec.applies(task, config))
 
 
 def make(name: str, env: Any, **kwargs: Any) -> Agent:
@@ -254,10 +255,10 @@ def make(name: str, env: Any, **kwargs: Any) -> Agent:
     A name that is unknown or does not apply to the task raises ``ValueError`` listing the
     valid ones; options an agent does not take raise ``ValueError``.
     """
-    config = task_config(env)
+    task, config = task_of(env), task_config(env)
     spec = _AGENTS.get(name)
-    if spec is None or not spec.applies(config):
-        valid = sorted(n for n, s in _AGENTS.items() if s.applies(config))
+    if spec is None or not spec.applies(task, config):
+        valid = sorted(n for n, s in _AGENTS.items() if s.applies(task, config))
         raise ValueError(f"agent must be one of {valid}, got {name!r}")
     if kwargs and not spec.takes_options:
         raise ValueError(f"agent {name!r} takes no options, got {sorted(kwargs)}")

@@ -3,14 +3,15 @@
     python scripts/floors.py [--episodes N] [--seed S] [--json FILE]
     minjerk-floors [...]                                    (the same, installed)
 
-For each variant task, on episodes j = 0..N-1 seeded ``seed + j`` (by default the 100
-held-out episodes of the bars, seed 1000000): target jumps, the ``jerk_ratio`` of the exact
-causal optimum that lands at rest (the point-mass ``optimal`` under the task's jump
-statistics); pushes, 1 + the push's own jerk over its first control step / J*, a bound on
-every agent's expected ``jerk_ratio`` over the push's two signs. Median, mean and the share of
-episodes above 1.5 (the arm's jerk bar). ``--json`` writes ``{"rows": [...]}`` atomically and
-prints its absolute path. A bad option (``--episodes 0``, a negative ``--seed``, a ``--json``
-that is a folder or cannot be written) exits with status 2 before any work.
+For each task of the suite with a variant (its spec's ``variants``), on episodes j = 0..N-1
+seeded ``seed + j`` (by default the 100 held-out episodes of the bars, seed 1000000): target
+jumps, the ``jerk_ratio`` of the exact causal optimum that lands at rest (the point-mass
+``optimal`` under the task's jump statistics); pushes, 1 + the push's own jerk over its first
+control step / J*, a bound on every agent's expected ``jerk_ratio`` over the push's two
+signs. Median, mean and the share of episodes above 1.5 (the arm's jerk bar). ``--json``
+writes ``{"rows": [...]}`` atomically and prints its absolute path. A bad option
+(``--episodes 0``, a negative ``--seed``, a ``--json`` that is a folder or cannot be written)
+exits with status 2 before any work.
 """
 
 from __future__ import annotations
@@ -26,12 +27,20 @@ from agents import cli as _cli
 from agents.floors import jump_floor, push_onset_floor
 from agents.io import atomic_write_json
 from agents.training import BENCHMARK_SEED
+from envs.tasks import TASKS as SUITE
 
-TASKS = (
-    ("MinJerk/PointReach2D-TargetJump-v0", "causal optimum, lands at rest", jump_floor),
-    ("MinJerk/ArmReach-TargetJump-v0", "causal optimum, lands at rest", jump_floor),
-    ("MinJerk/PointReach2D-Perturbed-v0", "push onset bound", push_onset_floor),
-    ("MinJerk/ArmReach-Perturbed-v0", "push onset bound", push_onset_floor),
+#: variant -> (the floor's name, the function that computes it per episode).
+FLOORS = {
+    "target_jump": ("causal optimum, lands at rest", jump_floor),
+    "perturbation": ("push onset bound", push_onset_floor),
+}
+#: (env id, floor, function): each task of the suite with a variant that has a floor, by
+#: variant (in :data:`FLOORS` order), then in table order.
+TASKS = tuple(
+    (spec.id, kind, floor)
+    for variant, (kind, floor) in FLOORS.items()
+    for spec in SUITE
+    if variant in spec.variants
 )
 BAR = 1.5
 

@@ -3,15 +3,18 @@
 Figures (PNG under ``<out>/figures/``), each with axes in units:
 (a) ``seed_min_jerk.png``: position, velocity, acceleration and jerk of 10 cm in 0.5 s;
 (b) ``speed_profiles_by_order.png``: minimum acceleration/jerk/snap/crackle speed profiles with
-    their peak/mean ratios, and PPO's from the cost-order experiment where those policies exist;
+    their peak/mean ratios, and PPO's from the cost-order experiment where those policies exist
+    (the policies of the task whose spec names the figure);
 (c) ``agents_<task>.png``: speed profiles (and paths in 2-D) of ppo, min_jerk and feedback on
     the same episode;
-(d) ``responses.png``: target-jump and perturbation responses (path and speed) of each agent;
-(e) ``arm_centre_out.png``: the arm's hand paths to the 8 centre-out targets per agent;
+(d) ``responses.png``: target-jump and perturbation responses (path and speed) of each agent,
+    one column per task whose spec has variants;
+(e) ``arm_centre_out.png``: the arm's hand paths to the 8 centre-out targets per agent, on the
+    task whose spec names the figure (``envs.tasks.TaskSpec.figures``);
 (f) ``summary.png``: jerk_ratio and endpoint_error per agent per task;
 (g) ``learning_curves.png``: PPO learning curves of the shipped runs;
-(h) ``learned_gains.png``: the feedback gains of the gain-actor PPO policies against the LQ
-    optimum's (``AxisSharedPolicy.gain_schedule``).
+(h) ``learned_gains.png``: the feedback gains of the gain-actor PPO policies of the point-mass
+    tasks against the LQ optimum's (``AxisSharedPolicy.gain_schedule``).
 
 Numbers are reported at the precision the computation supports: a statistic below its metric's
 resolution (:func:`resolution`) is float noise and reads "< 10 nm" (or the metric's label) in
@@ -46,7 +49,6 @@ from pathlib import Path
 from typing import Any
 
 from agents.io import write_if_changed
-from agents.registry import is_variant, task_config
 from agents.report.figures import (
     FIGURE_DIGITS,
     SAVE_OPTIONS,
@@ -78,11 +80,15 @@ from agents.report.manifest import (
 )
 from agents.report.readme import README_MARKERS, update_readme
 from agents.report.sources import (
+    CENTRE_OUT_FIGURE,
+    ORDERS_FIGURE,
     _load_trajectories,
     _one_episode_per_target,
     _order_folders,
     cost_order_profiles,
+    gain_folders,
     gain_schedules,
+    shown_policies,
 )
 from agents.report.tables import (
     _LENGTH_METRICS,
@@ -112,13 +118,16 @@ from agents.report.tables import (
     summary_table,
     write_tables,
 )
+from envs.tasks import task_spec
 
 __all__ = [
     "build_report",
+    "CENTRE_OUT_FIGURE",
     "FIGURE_DIGITS",
     "FigureRecord",
     "LENGTH_RESOLUTION",
     "MANIFEST_NAME",
+    "ORDERS_FIGURE",
     "PRECISION_NOTE",
     "README_MARKERS",
     "RELATIVE_RESOLUTION",
@@ -142,11 +151,13 @@ __all__ = [
     "figure_seed",
     "figure_summary",
     "format_value",
+    "gain_folders",
     "gain_schedules",
     "resolution",
     "resolved",
     "resolved_summary",
     "round_significant",
+    "shown_policies",
     "summary_bars",
     "summary_table",
     "update_readme",
@@ -242,7 +253,7 @@ def _make_orders_figure(
         }
         return figure_orders(path, drawn)
 
-    order_files = {o: _folder_files(f) for o, f in _order_folders(model_root).items()}
+    order_files = {f.name: _folder_files(f) for _, f in _order_folders(model_root)}
     record.make("speed_profiles_by_order.png", [analytic, order_files, *policy_code], orders)
 
 
@@ -262,15 +273,17 @@ def _make_trajectory_figures(
             [name, shown],
             lambda path, name=name, shown=shown: figure_agents(name, shown, path),
         )
+    specs = {task: task_spec(task) for task in trajectories}
     variants = {
-        t.split("/")[-1]: {a: drawn_trajectories(tr, slice(0, 1)) for a, tr in by.items() if tr}
+        specs[t].name: {a: drawn_trajectories(tr, slice(0, 1)) for a, tr in by.items() if tr}
         for t, by in trajectories.items()
-        if is_variant(task_config(t))
+        if specs[t].variants
     }
     record.make("responses.png", [variants], lambda path: figure_responses(variants, path))
+    centre_out = next((t for t in trajectories if CENTRE_OUT_FIGURE in specs[t].figures), None)
     arm = {
         a: drawn_trajectories(tr, slice(0, 8))
-        for a, tr in trajectories.get("MinJerk/ArmReach-v0", {}).items()
+        for a, tr in trajectories.get(centre_out, {}).items()
         if tr
     }
     arm_model = _source_files("envs")["envs/arm_model.py"]
@@ -298,5 +311,5 @@ def _make_policy_figures(record: FigureRecord, model_root: Path, policy_code: li
         }
         return figure_gains(drawn, path)
 
-    gain_files = {f.name: _folder_files(f) for f in sorted(model_root.glob("PointReach*"))}
+    gain_files = {f.name: _folder_files(f) for f in gain_folders(model_root)}
     record.make("learned_gains.png", [gain_files, *policy_code], gains)

@@ -1,5 +1,10 @@
 """What the figures draw beyond the tables: the jobs' trajectories and evaluations of the
-shipped PPO policies (the cost-order speed profiles and the gain-actor feedback gains)."""
+shipped PPO policies (the cost-order speed profiles and the gain-actor feedback gains).
+
+Which policies a figure evaluates is read off the task specs (``envs.tasks``): the policies of
+a task are its own folder under ``models/`` and those of its presets that are not stages
+(``TaskSpec.policy_names``).
+"""
 
 from __future__ import annotations
 
@@ -9,6 +14,28 @@ from typing import Any
 import numpy as np
 
 from agents.report.figures import _speed
+from envs.tasks import TaskSpec, known_tasks
+
+
+def shown_policies(model_root: Path, chosen) -> list[tuple[TaskSpec, Path]]:
+    """(spec, folder) of the policies of the tasks for which ``chosen(spec)`` holds, in task
+    order and, within a task, its own policy first."""
+    return [
+        (spec, Path(model_root) / name)
+        for spec in known_tasks()
+        if chosen(spec)
+        for name in spec.policy_names()
+    ]
+
+
+def gain_folders(model_root: Path) -> list[Path]:
+    """The policy folders of the point-mass tasks (family ``point``), sorted by name: those
+    that hold a gain actor have feedback gains to show."""
+    return sorted(folder for _, folder in shown_policies(model_root, _is_point))
+
+
+def _is_point(spec: TaskSpec) -> bool:
+    return spec.family == "point"
 
 
 def gain_schedules(model_root: Path) -> dict[str, dict[str, Any]]:
@@ -26,9 +53,9 @@ def gain_schedules(model_root: Path) -> dict[str, dict[str, Any]]:
     from envs.point_reach import peak_normalised_input
 
     out: dict[str, dict[str, Any]] = {}
-    for folder in sorted(Path(model_root).glob("PointReach*")):
-        if folder.name.endswith("-stage1") or not (folder / "model.zip").exists():
-            continue  # stage-1 policies are a step of a recipe, not a reference policy
+    for folder in gain_folders(model_root):
+        if not (folder / "model.zip").exists():
+            continue
         agent = PPOAgent.load(folder)
         policy = agent.model.policy
         if not isinstance(policy, AxisSharedPolicy) or policy.mlp_extractor.actor_kind != "gain":
@@ -74,30 +101,36 @@ def _one_episode_per_target(tr: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: v[keep] for k, v in tr.items()}
 
 
-def _order_folders(model_root: Path) -> dict[int, Path]:
-    """cost order -> the folder of the cost-order experiment's PPO policy on the 1-D reach."""
-    folders = {3: Path(model_root) / "PointReach1D-v0"}
-    for order in (2, 4):
-        folders[order] = Path(model_root) / f"PointReach1D-v0-order{order}"
-    return folders
+#: The figures that a task's spec may name (``TaskSpec.figures``): its policies of other cost
+#: orders, and the hand paths of its first episodes to the centre-out targets.
+ORDERS_FIGURE = "speed_profiles_by_order"
+CENTRE_OUT_FIGURE = "arm_centre_out"
+
+
+def _order_folders(model_root: Path) -> list[tuple[TaskSpec, Path]]:
+    """(spec, folder) of the policies that the cost-order figure evaluates: those of the tasks
+    whose spec names the figure."""
+    return shown_policies(model_root, lambda spec: ORDERS_FIGURE in spec.figures)
 
 
 def cost_order_profiles(model_root: Path) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """Normalised speed profiles of the cost-order PPO policies on one 1-D episode (seed 0)."""
+    """Normalised speed profiles of the cost-order PPO policies on one episode (seed 0) of
+    their task with their own env kwargs, by cost order (the first policy of an order)."""
     import agents
     from agents.evaluation import evaluate
+    from agents.registry import task_config
 
     profiles = {}
-    for order, folder in sorted(_order_folders(model_root).items()):
+    for spec, folder in _order_folders(model_root):
         if not (folder / "model.zip").exists():
             continue
-        kwargs = {"cost_order": order} if order != 3 else {}
-        agent = agents.make("ppo", "MinJerk/PointReach1D-v0", model=folder)
-        result = evaluate(
-            agent, "MinJerk/PointReach1D-v0", 1, 0, env_kwargs=kwargs, agent_name="ppo"
-        )
+        agent = agents.make("ppo", spec.id, model=folder)
+        order = task_config(spec.id, **agent.env_kwargs).cost_order
+        if order in profiles:
+            continue
+        result = evaluate(agent, spec.id, 1, 0, env_kwargs=agent.env_kwargs, agent_name="ppo")
         tr = result.trajectories
         duration = result.episodes[0]["duration"]
         amplitude = result.episodes[0]["amplitude"]
         profiles[order] = (tr["t"][0] / duration, _speed(tr["vel"][0]) / (amplitude / duration))
-    return profiles
+    return dict(sorted(profiles.items()))

@@ -1,5 +1,8 @@
 """The benchmark's bars: a run's held-out evaluation (``evaluation.json``) and its tables.
 
+The bars themselves (metric, limit, direction) are those of the task specs of
+``envs.tasks.TASKS`` and of their presets; :func:`preset_bars` finds them by name.
+
 :func:`summarise` gives the medians (and means) that the bars and ``curve.csv`` use: medians
 of per-episode values, the relative ones (endpoint error / amplitude, terminal speed / peak
 speed) taken per episode. It is not :func:`agents.evaluation.summarise` (means and 95%
@@ -20,19 +23,15 @@ import yaml
 
 from agents.paths import CONFIG_FILE, EVALUATION_FILE, TRAINING_FILE, env_name
 from agents.ppo import PPOAgent
-from agents.registry import is_variant, task_config
 from agents.rollouts import baseline_records, run_episodes
 from agents.training.files import write_json
+from envs.tasks import Bar, known_tasks, task_spec
 
 #: Seed of the periodic evaluation during training (its episodes are fixed across evaluations).
 TRAINING_EVAL_SEED = 10_000
 #: Seed of the held-out benchmark episodes of :func:`evaluate_bars` (never seen in training,
 #: whose copies draw from seeds ``seed .. seed + n_envs - 1`` and their successors).
 BENCHMARK_SEED = 1_000_000
-
-#: Bars of the benchmark, by task family.
-POINT_NOMINAL = ("PointReach1D-v0", "PointReach2D-v0", "PointReach3D-v0")
-POINT_VARIANTS = ("PointReach2D-TargetJump-v0", "PointReach2D-Perturbed-v0")
 
 #: Peak/mean speed ratio of the rest-to-rest optimum of order n and the human value
 #: (Flash & Hogan 1985), docs/science.md#the-order-n-family.
@@ -86,27 +85,25 @@ def _bar(value: float, limit: float, above: bool = False) -> dict[str, Any]:
     }
 
 
+def preset_bars(name: str) -> tuple[Bar, ...]:
+    """The bars of a task or preset by its name (a ``models/`` folder name): those of the
+    task spec (``envs.tasks.TaskSpec.bars``) or of the spec's preset of that name
+    (:class:`envs.tasks.Preset`); none for any other name (a preset not listed, a user's
+    task without bars)."""
+    for spec in known_tasks():
+        bars = spec.bars_by_name().get(name)
+        if bars is not None:
+            return bars
+    return ()
+
+
 def bars_for(name: str, summary: Mapping[str, float]) -> dict[str, dict[str, Any]]:
-    """Each bar of task ``name`` (folder name, variants like ``-order2`` use their base);
-    ``{}`` for a name without bars (the point-mass stage-1 presets, a user's task)."""
-    if name.startswith("PointReach1D-v0-order"):
-        return {"endpoint_error_rel": _bar(summary["endpoint_error_rel"], 0.01)}
-    if name in POINT_NOMINAL:
-        return {
-            "endpoint_error_rel": _bar(summary["endpoint_error_rel"], 0.01),
-            "terminal_speed_rel": _bar(summary["terminal_speed_rel"], 0.05),
-            "success": _bar(summary["success"], 0.95, above=True),
-            "jerk_ratio": _bar(summary["jerk_ratio"], 1.10),
-        }
-    if name in POINT_VARIANTS:
-        return {"success": _bar(summary["success"], 0.90, above=True)}
-    if name.startswith("ArmReach"):
-        return {
-            "endpoint_error_m": _bar(summary["endpoint_error"], 0.005),
-            "success": _bar(summary["success"], 0.90, above=True),
-            "jerk_ratio": _bar(summary["jerk_ratio"], 1.5),
-        }
-    return {}
+    """Each bar of task or preset ``name`` (:func:`preset_bars`) with its value in ``summary``
+    (:func:`summarise`), its limit and ``pass``; ``{}`` for a name without bars."""
+    return {
+        bar.name: _bar(summary[bar.metric], bar.limit, above=bar.at_least)
+        for bar in preset_bars(name)
+    }
 
 
 def evaluate_bars(
@@ -119,7 +116,7 @@ def evaluate_bars(
     """The benchmark numbers of a run folder on ``episodes`` held-out seeded episodes.
 
     Deterministic policy; episodes j = 0..episodes-1 use seed ``seed + j``. For the variants
-    (a task configuration with ``target_jump`` or ``perturbation``) the ``feedback`` agent
+    (a task whose spec, with the run's env kwargs, has variants) the ``feedback`` agent
     runs on the same episodes and the jerk cost is reported as the median per-episode ratio
     PPO / feedback. ``bars`` holds the bars of the run's task (:func:`bars_for`: the preset's
     name, else the env id), each with its value, limit and ``pass``; ``all_bars_pass`` is
@@ -143,7 +140,7 @@ def evaluate_bars(
         "summary": summary,
     }
     if compare_feedback is None:
-        compare_feedback = is_variant(task_config(env_id, **env_kwargs))
+        compare_feedback = bool(task_spec(env_id, **env_kwargs).variants)
     if compare_feedback:
         reference = baseline_records("feedback", env_id, episodes, seed, env_kwargs)
         result["feedback"] = _feedback_comparison(records, reference)
