@@ -44,7 +44,8 @@ def _slurm_option(text: str) -> tuple[str, object]:
     return key, value
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
+    """The command line's options."""
     parser = _cli.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -73,18 +74,13 @@ def main(argv: list[str] | None = None) -> int:
         "--slurm", nargs="*", type=_slurm_option, default=[], help="submitit parameters KEY=VALUE"
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    args = parser.parse_args(argv)
+    return parser
 
-    from agents.benchmark import (
-        LAUNCHERS,
-        OutputBusy,
-        import_packages,
-        load_results,
-        output_lock,
-        plan_jobs,
-        run_jobs,
-    )
-    from agents.io import check_writable
+
+def _checked_tasks(parser: argparse.ArgumentParser, args: argparse.Namespace) -> list[str]:
+    """The task ids to benchmark, with ``args.out`` defaulted; every option checked (the
+    ``--gym-packages`` modules are imported)."""
+    from agents.benchmark import LAUNCHERS, import_packages
     from agents.registry import agent_names
 
     _cli.check_choice(parser, "launcher", args.launcher, LAUNCHERS)
@@ -104,19 +100,14 @@ def main(argv: list[str] | None = None) -> int:
         _cli.check_choice(parser, "env", env_id, valid_envs)
     for name in args.agents or ():
         _cli.check_choice(parser, "agent", name, agent_names())
-    episodes = args.episodes or (QUICK_EPISODES if args.quick else DEFAULT_EPISODES)
+    return env_ids
 
-    started = time.perf_counter()
-    jobs = plan_jobs(env_ids, episodes, args.seed, args.agents, args.gym_packages)
-    if not jobs:
-        parser.error(
-            f"no agent of --agents {' '.join(args.agents or ())} applies to the tasks "
-            f"{', '.join(env_ids)} (agents_for lists which agents apply to a task)"
-        )
-    try:
-        check_writable(args.out)
-    except OSError as error:
-        parser.error(f"--out: {error}")
+
+def _run(args: argparse.Namespace, jobs: list, started: float) -> int:
+    """Run the jobs into ``args.out`` under its lock and build the report; the exit status.
+    ``started``: the ``perf_counter`` time the planning began (the time printed is since)."""
+    from agents.benchmark import OutputBusy, load_results, output_lock, run_jobs
+
     try:
         with output_lock(args.out):
             ran, skipped = run_jobs(
@@ -147,6 +138,29 @@ def main(argv: list[str] | None = None) -> int:
     for path in paths:
         print(f"wrote {Path(path).resolve()}")
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    env_ids = _checked_tasks(parser, args)
+    episodes = args.episodes or (QUICK_EPISODES if args.quick else DEFAULT_EPISODES)
+
+    from agents.benchmark import plan_jobs
+    from agents.io import check_writable
+
+    started = time.perf_counter()
+    jobs = plan_jobs(env_ids, episodes, args.seed, args.agents, args.gym_packages)
+    if not jobs:
+        parser.error(
+            f"no agent of --agents {' '.join(args.agents or ())} applies to the tasks "
+            f"{', '.join(env_ids)} (agents_for lists which agents apply to a task)"
+        )
+    try:
+        check_writable(args.out)
+    except OSError as error:
+        parser.error(f"--out: {error}")
+    return _run(args, jobs, started)
 
 
 if __name__ == "__main__":

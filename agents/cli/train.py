@@ -29,16 +29,15 @@ absolute path is printed.
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
 from agents import cli as _cli
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
-    from agents import training
-
+def _parser(training) -> argparse.ArgumentParser:
+    """The command line's options (``training``: the ``agents.training`` package)."""
     parser = _cli.ArgumentParser(
         description="Train PPO on a minjerk-bench task.",
         epilog="env ids: " + ", ".join(training.env_ids()),
@@ -100,9 +99,13 @@ def main(argv: list[str] | None = None) -> int:
         default=[],
         help="modules that register more tasks (recorded in config.yml for --resume)",
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def _plan(parser: argparse.ArgumentParser, args: argparse.Namespace, training):
+    """The checked plan of the run (``training.prepare_run``); a refusal exits with status 2."""
     try:
-        plan = training.prepare_run(
+        return training.prepare_run(
             env_id=args.env,
             timesteps=args.timesteps,
             seed=args.seed,
@@ -118,6 +121,15 @@ def main(argv: list[str] | None = None) -> int:
         )
     except (FileNotFoundError, ValueError) as error:
         parser.error(str(error))
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    from agents import training
+
+    parser = _parser(training)
+    args = parser.parse_args(argv)
+    plan = _plan(parser, args, training)
     command = ["-m", "agents.cli.train"] if training.INSTALLED else ["scripts/train.py"]
     try:
         training.execute(
