@@ -45,6 +45,9 @@ __all__ = [
     "HAND_SITE",
     "JOINT_DAMPING",
     "JOINT_NAMES",
+    "MASS_M11",
+    "MASS_M12",
+    "MASS_M22",
     "MAX_TORQUE",
     "SHOULDER_RANGE_DEG",
     "START_ANGLES_DEG",
@@ -66,6 +69,7 @@ __all__ = [
     "joint_velocity_from_hand",
     "load_model",
     "mass_matrix",
+    "mass_matrix_lowest_eigenvalue",
     "max_torque",
     "start_angles",
     "start_hand_position",
@@ -107,6 +111,22 @@ ACTUATOR_NAMES = ("shoulder", "elbow")
 HAND_SITE = "hand"
 #: Mocap body (with a sphere geom and a site of the same name) that shows the target.
 TARGET_BODY = "target"
+
+# Joint-space inertia M(q) = M0 + M1 cos q2 (kg m^2) of the segment table: the coefficients
+# (M0, M1) of the entries of ``mass_matrix`` as Python floats, for code that evaluates M one
+# posture at a time (the arm env's per-step kinetic energy).
+#: M22 = I2 + m2 c2^2 (constant).
+MASS_M22 = FOREARM_INERTIA + FOREARM_MASS * FOREARM_COM**2
+#: M12 = M21 = I2 + m2 c2^2 + m2 l1 c2 cos q2: (M0, M1).
+MASS_M12 = (MASS_M22, FOREARM_MASS * UPPER_ARM_LENGTH * FOREARM_COM)
+#: M11 = I1 + m1 c1^2 + I2 + m2 (l1^2 + c2^2) + 2 m2 l1 c2 cos q2: (M0, M1).
+MASS_M11 = (
+    UPPER_ARM_INERTIA
+    + UPPER_ARM_MASS * UPPER_ARM_COM**2
+    + FOREARM_INERTIA
+    + FOREARM_MASS * (UPPER_ARM_LENGTH**2 + FOREARM_COM**2),
+    2 * FOREARM_MASS * UPPER_ARM_LENGTH * FOREARM_COM,
+)
 
 # Floating-point slack for the joint-range check of ``inverse_kinematics``: a target exactly on
 # a joint limit must not be rejected because arccos/atan2 round-off put it 1 ulp outside.
@@ -358,6 +378,16 @@ def mass_matrix(q) -> np.ndarray:
         + m2 * (l1**2 + c2**2 + 2.0 * l1 * c2 * cos_q2)
     )
     return np.stack([np.stack([m11, m12], -1), np.stack([m12, m22], -1)], -2)
+
+
+def mass_matrix_lowest_eigenvalue() -> float:
+    """The smallest eigenvalue of M(q) (kg m^2) over 2001 elbow angles spanning [0, pi].
+
+    M depends on q2 only, through cos q2, so these postures cover every value it takes.
+    """
+    q2 = np.linspace(0.0, np.pi, 2001)
+    eigenvalues = np.linalg.eigvalsh(mass_matrix(np.stack([np.zeros_like(q2), q2], -1)))
+    return float(eigenvalues[:, 0].min())
 
 
 def inverse_dynamics(q, qd, qdd, damping: float = JOINT_DAMPING) -> np.ndarray:

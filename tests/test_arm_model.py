@@ -316,6 +316,19 @@ def test_mass_matrix_matches_mujoco(model):
         np.testing.assert_allclose(full, mass, rtol=INVERSE_DYNAMICS)
 
 
+def test_mass_matrix_coefficients_and_lowest_eigenvalue():
+    """MASS_M* are mass_matrix's entries as M0 + M1 cos q2; its lowest eigenvalue bounds M."""
+    q2 = np.linspace(-np.pi, np.pi, 101)
+    cos_q2 = np.cos(q2)
+    mass = am.mass_matrix(np.stack([np.zeros_like(q2), q2], -1))
+    np.testing.assert_allclose(mass[:, 0, 0], am.MASS_M11[0] + am.MASS_M11[1] * cos_q2, rtol=EXACT)
+    np.testing.assert_allclose(mass[:, 0, 1], am.MASS_M12[0] + am.MASS_M12[1] * cos_q2, rtol=EXACT)
+    np.testing.assert_allclose(mass[:, 1, 1], am.MASS_M22, rtol=EXACT)
+    assert all(type(value) is float for value in (*am.MASS_M11, *am.MASS_M12, am.MASS_M22))
+    lowest = am.mass_matrix_lowest_eigenvalue()
+    assert 0 < lowest <= np.linalg.eigvalsh(mass)[:, 0].min() * (1 + EXACT)
+
+
 def test_damping_term_is_viscous():
     q, qd, qdd = _interior_states(5, seed=7)
     difference = am.inverse_dynamics(q, qd, qdd) - am.inverse_dynamics(q, qd, qdd, damping=0.0)
