@@ -20,13 +20,14 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache, partial
-from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from envs import arm_model as am
+from envs import arm_physics as physics
 from envs import arm_render, checks
 from envs.analytic import peak_to_mean_speed_ratio
 from envs.arm_render import (  # noqa: F401  (offscreen_renderer, select_gl_backend: re-exported)
@@ -50,9 +51,6 @@ from envs.reaching import (  # noqa: F401  (MAX_STEPS: re-exported)
 )
 from envs.task_config import KeywordConfig, fixed
 from envs.variants import Draws, ForcePulse, TargetJump, variant_metric_keys
-
-if TYPE_CHECKING:  # pragma: no cover
-    import mujoco
 
 #: Control step (s): the action is held over it.
 CONTROL_STEP = 0.01
@@ -96,13 +94,30 @@ OBS_STEP_FRACTION = 13
 OBS_AMPLITUDE = 14
 OBS_SIZE = 15
 
-# Sensors added to the model, in sensordata order: the hand site's acceleration, position and
-# velocity (world frame, 3 each), then the joint angles and joint velocities (2 each).
-_HAND_SENSORS = ("framelinacc", "framepos", "framelinvel")
-_JOINT_SENSORS = ("jointpos", "jointvel")
-_FOREARM_BODY = "forearm"
-# Lever arm (m) from the forearm's centre of mass to the hand, along the forearm.
-_FOREARM_COM_TO_HAND = am.FOREARM_LENGTH - am.FOREARM_COM
+# Joint-space inertia M(q2) = M0 + M1 cos q2 (kg m^2) of envs.arm_model, as float globals for
+# the kinetic energy that each step's constraint switch computes.
+(_M11_0, _M11_1), (_M12_0, _M12_1), _M22 = am.MASS_M11, am.MASS_M12, am.MASS_M22
+#: Peak over mean speed of the minimum-jerk reach, 15/8 (docs/science.md#the-order-n-family).
+_PEAK_SPEED_RATIO = peak_to_mean_speed_ratio(3)
+#: The info key of the jerk term (the terms are named as in every task of the suite).
+_JERK_TERM = reward_term_names(3)[0]
+#: What ``__init__`` builds from MuJoCo: not copied with the env, rebuilt in a copy.
+_MUJOCO_ATTRIBUTES = frozenset(
+    {
+        "_mujoco",
+        "model",
+        "data",
+        "_act",
+        "_ctrl",
+        "_sensors",
+        "_mocap",
+        "_stepper",
+        "_advance",
+        "_advance_pushed",
+        "_renderer",
+        "_viewer",
+    }
+)
 # Segments of the reachability grid (radii x directions) that checks a target disk.
 _DISK_RADII, _DISK_DIRECTIONS = 16, 144
 
@@ -110,13 +125,6 @@ _DISK_RADII, _DISK_DIRECTIONS = 16, 144
 # --------------------------------------------------------------------------------------------
 # Configuration
 # --------------------------------------------------------------------------------------------
-
-
-def _mass_matrix_lowest_eigenvalue() -> float:
-    """min over postures of the smallest eigenvalue of M(q) (kg m^2); M depends on q2 only."""
-    q2 = np.linspace(0.0, np.pi, 2001)
-    eigenvalues = np.linalg.eigvalsh(am.mass_matrix(np.stack([np.zeros_like(q2), q2], -1)))
-    return float(eigenvalues[:, 0].min())
 
 
 @lru_cache(maxsize=1024)
@@ -594,43 +602,9 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self._low, self._high = low.tolist(), high.tolist()
 
-        mujoco = _mujoco()
-        self._mujoco = mujoco
-        self.model = self._compile_model(mujoco)
-        self.data = mujoco.MjData(self.model)
-        self._mj_step = mujoco.mj_step
-        self._mj_forward = mujoco.mj_forward
-        # Views into mjData (stable for the data's lifetime): reading them is a C copy.
-        data = self.data
-        self._qpos, self._qvel, self._act, self._ctrl = data.qpos, data.qvel, data.act, data.ctrl
-        self._sensors = data.sensordata
-        self._hand_acceleration = data.sensordata[0:2]
-        self._forearm = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, _FOREARM_BODY)
-        self._force = data.xfrc_applied[self._forearm]
-        self._mocap = data.mocap_pos[0]
-        # mj_step computes the sensors of the state it starts from: the hand acceleration of
-        # each post-step state inside a control step is read from the pre-step sensors of the
-        # next mj_step, and a final mj_forward gives the last (mj_step leaves the sensors, qacc
-        # and actuator_force of the state before the step).
-        self._inner = range(cfg.substeps - 1)
-        self._substeps = cfg.substeps
-        self._rk4 = mujoco.mj_RungeKutta
-        self._act_dot = data.act_dot
-        self._time_constants = self.model.actuator_dynprm[:, 0].tolist()
-        self._history = self._history_reader(mujoco)
-        self._fast = self._history is not None or cfg.substeps == 1
+        self._initialize_simulation()
         self._h = cfg.physics_step
         self._start_angles = cfg.start_angles
-        limits = am.joint_limits()
-        self._limits = limits.ravel().tolist()
-        self._constraint_bit = int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
-        self._toggle_constraints = True
-        self._constraints_on = True
-        lowest = _mass_matrix_lowest_eigenvalue()
-        torque = float(np.linalg.norm(am.max_torque(self.model)))
-        h = cfg.control_step
-        self._reach_per_speed = _REACH_SAFETY * h / math.sqrt(lowest)
-        self._reach_at_rest = _REACH_SAFETY * h * h * torque / (2 * lowest)
         self._half_physics_step = 0.5 * cfg.physics_step
         self._rate = 1.0 / cfg.control_step
         weights = cfg.weights
@@ -649,6 +623,30 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         self._viewer = None
         self._needs_reset = True
 
+    def _initialize_simulation(self) -> None:
+        """MuJoCo's model and data, the views into them that a step reads, the physics path."""
+        cfg = self.config
+        mujoco = _mujoco()
+        self._mujoco = mujoco
+        self.model = physics.compile_model(mujoco, cfg.model_path, cfg.physics_step, cfg.substeps)
+        self.data = mujoco.MjData(self.model)
+        # Views into mjData (stable for the data's lifetime): reading them is a C copy.
+        data = self.data
+        self._act, self._ctrl, self._sensors = data.act, data.ctrl, data.sensordata
+        self._mocap = data.mocap_pos[0]
+        # The physics path, chosen once: the fastest stepper that applies to this model (each
+        # gives the same numbers); the pushed path runs on the steps of a pulse only.
+        self._stepper = physics.stepper(mujoco, self.model, data, cfg.substeps, cfg.start_angles)
+        self._advance = self._stepper.advance
+        self._advance_pushed = self._stepper.advance_pushed
+        self._limits = am.joint_limits().ravel().tolist()
+        self._reach_per_speed, self._reach_at_rest = physics.joint_reach_bound(
+            self.model, cfg.control_step
+        )
+        self._constraint_bit = int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        self._toggle_constraints = True
+        self._constraints_on = True
+
     @property
     def max_episode_steps(self) -> int:
         """Control steps of the longest episode (movement plus hold): the horizon."""
@@ -659,129 +657,30 @@ class ArmReachEnv(HorizonSpec, gym.Env):
     def __getstate__(self) -> dict[str, Any]:
         """Everything but MuJoCo's objects and the views into them, plus MjData's state.
 
-        The state is MuJoCo's integration state (``mj_getState`` with ``mjSTATE_INTEGRATION``
-        and ``mjSTATE_HISTORY``: time, qpos, qvel, act, ctrl, the solver's warm start, applied
-        forces, mocap poses, and the sensor history where MuJoCo has one). The renderer and
-        viewer are not copied.
+        The state is MuJoCo's integration state (:func:`envs.arm_physics.get_state`); the
+        renderer and viewer are not copied.
         """
         state = {
             key: value for key, value in self.__dict__.items() if key not in _MUJOCO_ATTRIBUTES
         }
-        state["_mujoco_state"] = self._get_mujoco_state()
+        state["_mujoco_state"] = physics.get_state(self._mujoco, self.model, self.data)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         """Rebuild the env from its constructor arguments, then load the episode's state.
 
-        The copy continues the episode exactly: its next steps give the same observations,
-        rewards and infos, bit for bit, as the original's (tested).
+        The constraint solver is switched as the original had it before the loaded state's
+        forward dynamics are computed, so the copy continues the episode exactly: its next
+        steps give the same observations, rewards and infos, bit for bit, as the original's
+        (tested).
         """
         state = dict(state)
         mujoco_state = state.pop("_mujoco_state")
         self.__init__(**state["_init_kwargs"])
         self.__dict__.update(state)
-        self._set_mujoco_state(mujoco_state)
-
-    def _state_spec(self) -> int:
-        mujoco = self._mujoco
-        spec = int(mujoco.mjtState.mjSTATE_INTEGRATION)
-        return spec | int(getattr(mujoco.mjtState, "mjSTATE_HISTORY", 0))
-
-    def _get_mujoco_state(self) -> np.ndarray:
-        spec = self._state_spec()
-        values = np.empty(self._mujoco.mj_stateSize(self.model, spec))
-        self._mujoco.mj_getState(self.model, self.data, values, spec)
-        return values
-
-    def _set_mujoco_state(self, values: np.ndarray) -> None:
-        """Load ``values`` (of :meth:`_get_mujoco_state`) and recompute the forward dynamics.
-
-        ``mj_forward`` of the loaded state (with the constraint solver as the original had it)
-        gives the sensors, accelerations and activation rates that the original's last step
-        ended with; it leaves the sensor history as loaded.
-        """
-        mujoco, model, data = self._mujoco, self.model, self.data
         if not self._constraints_on:
-            model.opt.disableflags |= self._constraint_bit
-        mujoco.mj_setState(model, data, values, self._state_spec())
-        mujoco.mj_forward(model, data)
-
-    def _compile_model(self, mujoco) -> mujoco.MjModel:
-        """The XML with hand sensors, at ``physics_step``, collision detection off.
-
-        Nothing in the model can collide (every geom has contype 0), so disabling contacts
-        changes no result; it only skips the empty collision pass.
-        """
-        spec = mujoco.MjSpec.from_file(self.config.model_path)
-        for name in _HAND_SENSORS:
-            spec.add_sensor(
-                name=f"hand_{name}",
-                type=getattr(mujoco.mjtSensor, f"mjSENS_{name.upper()}"),
-                objtype=mujoco.mjtObj.mjOBJ_SITE,
-                objname=am.HAND_SITE,
-            )
-        for name in _JOINT_SENSORS:
-            for joint in am.JOINT_NAMES:
-                spec.add_sensor(
-                    name=f"{joint}_{name}",
-                    type=getattr(mujoco.mjtSensor, f"mjSENS_{name.upper()}"),
-                    objtype=mujoco.mjtObj.mjOBJ_JOINT,
-                    objname=joint,
-                )
-        acceleration = spec.sensors[0]
-        if self.config.substeps > 1 and hasattr(acceleration, "nsample"):
-            acceleration.nsample = self.config.substeps  # a history buffer (MuJoCo >= 3.3)
-        model = spec.compile()
-        model.opt.timestep = self.config.physics_step
-        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-        return model
-
-    def _history_reader(self, mujoco) -> tuple[np.ndarray, list[int]] | None:
-        """The acceleration sensor's history buffer, and where a control step's samples lie.
-
-        MuJoCo (>= 3.3) keeps a sensor's last ``nsample`` values in a ring [tick, cursor, times
-        (n), values (n x 3)] whose newest sample sits at ``cursor``; each integration step
-        records the value of the state it starts from. A control step's ``substeps`` physics
-        steps refill it completely, so the cursor always comes back to slot n - 1 and the
-        samples of the post-step states 1..n-1 lie at fixed offsets. Returns (a view of the
-        buffer, the offsets of their x components, oldest first), or None where the model has
-        no such buffer (older MuJoCo) or the fast path does not apply (actuators other than
-        the arm's filters, an integrator other than RK4): physics steps then run one call at
-        a time, which gives the same numbers bit for bit (tested).
-        """
-        model = self.model
-        n = self._substeps
-        filters = all(t == mujoco.mjtDyn.mjDYN_FILTER for t in model.actuator_dyntype)
-        if not (
-            n >= 2
-            and filters
-            and model.na == model.nu == 2
-            and model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
-            and model.nhistory > 0
-            and model.sensor_history[0, 0] == n
-        ):
-            return None
-        start = int(model.sensor_historyadr[0])
-        offsets = [2 + n + 3 * ((n + j) % n) for j in range(1, n)]
-        # Check the layout on a scratch copy: the samples must be the sensor values that a
-        # plain mj_step reports at the start of each physics step.
-        scratch = mujoco.MjData(model)
-        scratch.qpos[:] = self.config.start_angles
-        scratch.ctrl[:] = 0.5
-        mujoco.mj_forward(model, scratch)
-        mujoco.mj_step(model, scratch, n)
-        samples = scratch.history[start : start + 2 + 4 * n].tolist()
-        plain = mujoco.MjData(model)
-        plain.qpos[:] = self.config.start_angles
-        plain.ctrl[:] = 0.5
-        mujoco.mj_forward(model, plain)
-        expected = []
-        for _ in range(n):
-            mujoco.mj_step(model, plain)
-            expected.append(plain.sensordata[0:2].tolist())
-        if samples[1] != n - 1 or [samples[i : i + 2] for i in offsets] != expected[1:]:
-            return None  # pragma: no cover  (another MuJoCo's layout)
-        return self.data.history[start : start + 2 + 4 * n], offsets
+            self._switch_constraints(True)
+        physics.set_state(self._mujoco, self.model, self.data, mujoco_state)
 
     # ---- stepping ----------------------------------------------------------------------------
 
@@ -816,66 +715,23 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         pushed = k in self._pulse_forces
         q1, q2, w1, w2 = self._joint_state
         if self._toggle_constraints:
-            # See _update_constraints: skip the solver while no joint can reach a limit.
+            # See _switch_constraints: skip the solver while no joint can reach a limit.
             c2 = math.cos(q2)
-            m12 = _M12[0] + _M12[1] * c2
-            kinetic = (_M11[0] + _M11[1] * c2) * w1 * w1 + (2.0 * m12 * w1 + _M22 * w2) * w2
+            m12 = _M12_0 + _M12_1 * c2
+            kinetic = (_M11_0 + _M11_1 * c2) * w1 * w1 + (2.0 * m12 * w1 + _M22 * w2) * w2
             reach = self._reach_per_speed * math.sqrt(max(kinetic, 0.0)) + self._reach_at_rest
             lo1, hi1, lo2, hi2 = self._limits
             clear = not pushed and lo1 + reach < q1 < hi1 - reach and lo2 + reach < q2 < hi2 - reach
             if clear == self._constraints_on:
                 self._switch_constraints(clear)
-        model, data = self.model, self.data
-        ax, ay = self._ax, self._ay
         if pushed:
-            squares, ax, ay = self._advance_pushed(self._pulse_forces[k])
-        elif self._fast:
-            # The state's forward dynamics are those of the previous step's final mj_forward
-            # (qacc does not depend on ctrl; act_dot does, and is set as MuJoCo's filter does),
-            # so the first physics step is mj_RungeKutta alone; mj_step runs the others, and
-            # the sensor's history keeps the hand acceleration of every step's start state.
-            e1, e2 = self._activation
-            act_dot = self._act_dot
-            tau1, tau2 = self._time_constants
-            act_dot[0] = (u0 - e1) / tau1
-            act_dot[1] = (u1 - e2) / tau2
-            self._rk4(model, data, 4)
-            squares = 0.0
-            if self._history is not None:
-                buffer, offsets = self._history
-                self._mj_step(model, data, self._substeps - 1)
-                samples = buffer.tolist()
-                if samples[1] != len(offsets):  # MuJoCo reset the data (unstable): no samples
-                    offsets = ()
-                    squares = math.inf
-                for i in offsets:
-                    bx = samples[i]
-                    by = samples[i + 1]
-                    dx = bx - ax
-                    dy = by - ay
-                    squares += dx * dx + dy * dy
-                    ax = bx
-                    ay = by
-            self._mj_forward(model, data)
+            squares = self._advance_pushed(
+                self._pulse_forces[k], self._pulse_direction, self._ax, self._ay
+            )
         else:
-            squares = 0.0
-            mj_step = self._mj_step
-            acceleration = self._hand_acceleration
-            mj_step(model, data)
-            for _ in self._inner:
-                mj_step(model, data)
-                bx, by = acceleration.tolist()
-                dx = bx - ax
-                dy = by - ay
-                squares += dx * dx + dy * dy
-                ax = bx
-                ay = by
-            self._mj_forward(model, data)
+            squares = self._advance(u0, u1, self._activation, self._ax, self._ay)
         bx, by, _, px, py, _, vx, vy, _, q1, q2, w1, w2 = self._sensors.tolist()
         e1, e2 = self._act.tolist()
-        dx = bx - ax
-        dy = by - ay
-        squares += dx * dx + dy * dy
         step_cost = squares / self._h
         k += 1
         self._k = k
@@ -909,7 +765,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         # (NaN fails every comparison); every other entry then lies within its bounds too.
         lo, hi = self._low, self._high
         stable = (
-            abs(data.time - k * self._control_step) < self._half_physics_step
+            abs(self.data.time - k * self._control_step) < self._half_physics_step
             and squares < math.inf
             and lo[0] <= o0 <= hi[0]
             and lo[1] <= o1 <= hi[1]
@@ -1020,62 +876,16 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             self._amplitude_obs,
         ]
 
-    def _advance_pushed(self, forces: list[float]) -> tuple[float, float, float]:
-        """One control step with the perturbation force set before every physics step.
-
-        The force of a physics step is the pulse's value at its start; the final forward
-        dynamics use the value at the step's end, so every sampled acceleration sees the
-        force at its own time and the first differences are those of the continuous pulse.
-        Returns the sum of squared acceleration differences but the last, and the last
-        acceleration read (the caller adds the difference to the final forward's).
-        """
-        model, data = self.model, self.data
-        acceleration = self._hand_acceleration
-        ax, ay = self._ax, self._ay
-        squares = 0.0
-        for i, force in enumerate(forces[:-1]):
-            self._apply_force(force)
-            self._mj_step(model, data)
-            if i > 0:
-                bx, by = acceleration.tolist()
-                dx = bx - ax
-                dy = by - ay
-                squares += dx * dx + dy * dy
-                ax = bx
-                ay = by
-        self._apply_force(forces[-1])
-        self._mj_forward(model, data)
-        return squares, ax, ay
-
-    def _apply_force(self, force: float) -> None:
-        """xfrc_applied on the forearm equivalent to ``force`` N on the hand (pulse direction).
-
-        MuJoCo applies xfrc_applied at the body's centre of mass; the torque r x F, with r the
-        lever from the forearm's centre of mass to the hand, moves it to the hand.
-        """
-        q1, q2 = self._qpos.tolist()
-        fx = force * self._pulse_direction[0]
-        fy = force * self._pulse_direction[1]
-        angle = q1 + q2
-        rx = _FOREARM_COM_TO_HAND * math.cos(angle)
-        ry = _FOREARM_COM_TO_HAND * math.sin(angle)
-        wrench = self._force
-        wrench[0] = fx
-        wrench[1] = fy
-        wrench[5] = rx * fy - ry * fx
-
     def _switch_constraints(self, clear: bool) -> None:
         """Switch MuJoCo's constraint solver off (``clear``) or on again.
 
         The joint limits are the model's only constraints. Far from them the constraint stage
         finds nothing active and returns the unconstrained acceleration, so skipping it changes
         no result (tested bit for bit) and saves about 10% of a physics step. ``step`` keeps
-        the solver off while no joint can reach a limit within the control step h: a joint
-        moves by at most h sqrt(2 KE / lmin) + h^2 |tau| / (2 lmin) (Coriolis forces do no
-        work and damping only removes energy, so sqrt(2 KE) grows at most at
-        |tau| / sqrt(lmin)), with KE the kinetic energy, lmin the smallest eigenvalue of M(q)
-        over all postures and |tau| the largest torque; the solver stays on when 1.2 times
-        that reach comes within a joint's range, and while a pulse pushes.
+        the solver off while no joint can reach a limit within the control step: the solver
+        stays on when the bound of :func:`envs.arm_physics.joint_reach_bound` on how far a
+        joint can move (with 2 KE = qd^T M(q) qd) comes within a joint's range, and while a
+        pulse pushes.
         """
         options = self.model.opt
         if clear:
@@ -1232,13 +1042,13 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         return schedule
 
     def _reset_simulation(self, angles: np.ndarray) -> None:
+        """MuJoCo's data at rest in the posture ``angles`` (rad), the target shown, solver on."""
         mujoco = self._mujoco
         model, data = self.model, self.data
         mujoco.mj_resetData(model, data)
         data.qpos[:] = angles
         self._mocap[:] = (*self._target, 0.0)
-        self._constraints_on = True
-        model.opt.disableflags &= ~self._constraint_bit
+        self._switch_constraints(False)
         mujoco.mj_forward(model, data)
 
     # ---- episode summary ---------------------------------------------------------------------
@@ -1284,45 +1094,3 @@ class ArmReachEnv(HorizonSpec, gym.Env):
 
     def close(self) -> None:
         arm_render.close(self)
-
-
-# Joint-space inertia M(q2) = M0 + M1 cos q2 (kg m^2) of the segment table, as mass_matrix.
-_M22 = am.FOREARM_INERTIA + am.FOREARM_MASS * am.FOREARM_COM**2
-_M12 = (_M22, am.FOREARM_MASS * am.UPPER_ARM_LENGTH * am.FOREARM_COM)
-_M11 = (
-    am.UPPER_ARM_INERTIA
-    + am.UPPER_ARM_MASS * am.UPPER_ARM_COM**2
-    + am.FOREARM_INERTIA
-    + am.FOREARM_MASS * (am.UPPER_ARM_LENGTH**2 + am.FOREARM_COM**2),
-    2 * am.FOREARM_MASS * am.UPPER_ARM_LENGTH * am.FOREARM_COM,
-)
-# Margin on the bound of how far a joint can move in a control step (the bound is exact for the
-# continuous dynamics; the margin covers the integrator's error, ~1e-9 relative).
-_REACH_SAFETY = 1.2
-#: Peak over mean speed of the minimum-jerk reach, 15/8 (docs/science.md#the-order-n-family).
-_PEAK_SPEED_RATIO = peak_to_mean_speed_ratio(3)
-#: The info key of the jerk term (the terms are named as in every task of the suite).
-_JERK_TERM = reward_term_names(3)[0]
-#: What ``__init__`` builds from MuJoCo: not copied with the env, rebuilt in a copy.
-_MUJOCO_ATTRIBUTES = frozenset(
-    {
-        "_mujoco",
-        "model",
-        "data",
-        "_mj_step",
-        "_mj_forward",
-        "_rk4",
-        "_qpos",
-        "_qvel",
-        "_act",
-        "_ctrl",
-        "_sensors",
-        "_hand_acceleration",
-        "_force",
-        "_mocap",
-        "_act_dot",
-        "_history",
-        "_renderer",
-        "_viewer",
-    }
-)

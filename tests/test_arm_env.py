@@ -37,6 +37,7 @@ import numpy as np
 import pytest
 
 from envs import arm_model as am
+from envs import arm_physics
 from envs.analytic import min_jerk, min_jerk_cost
 from envs.arm_reach import (
     HAND_ACCELERATION_LIMIT,
@@ -449,8 +450,11 @@ def test_fast_stepping_changes_no_result(kwargs):
     runs = []
     for fast in (True, False):
         env = ArmReachEnv(**kwargs)
-        assert env._fast  # the fast path applies to this MuJoCo and model
-        env._fast = fast
+        # The fast path applies to this MuJoCo and model.
+        assert type(env._stepper) is arm_physics.FastStepper
+        if not fast:
+            plain = arm_physics.Stepper(mujoco, env.model, env.data, env.config.substeps)
+            env._advance = plain.advance
         rng = np.random.default_rng(4)
         runs.append([r for s in range(4) for r in _random_episode(env, s, rng)])
     for (obs_a, rew_a, info_a), (obs_b, rew_b, info_b) in zip(*runs):
