@@ -94,6 +94,15 @@ OBS_STEP_FRACTION = 13
 OBS_AMPLITUDE = 14
 OBS_SIZE = 15
 
+# Entries of the observation that the sanity check bounds: the joint angles and speeds and the
+# hand acceleration (every other entry lies within its bounds when these do).
+_SANITY_ENTRIES = (
+    *range(OBS_SIZE)[OBS_JOINT_ANGLE],
+    *range(OBS_SIZE)[OBS_JOINT_VELOCITY],
+    *range(OBS_SIZE)[OBS_HAND_ACCELERATION],
+)
+# The hand's position entries (read one by one: a slice would build a list at every step).
+_HAND_X, _HAND_Y = range(OBS_SIZE)[OBS_HAND_POSITION]
 # Joint-space inertia M(q2) = M0 + M1 cos q2 (kg m^2) of envs.arm_model, as float globals for
 # the kinetic energy that each step's constraint switch computes.
 (_M11_0, _M11_1), (_M12_0, _M12_1), _M22 = am.MASS_M11, am.MASS_M12, am.MASS_M22
@@ -412,6 +421,35 @@ def _trajectory_arrays(
     }
 
 
+def _clip_action(action) -> tuple[float, float, int]:
+    """The two commands of ``action`` as floats clipped to [-1, 1], and how many were clipped.
+
+    Raises ``ValueError`` for an action of another size, or with a NaN or infinite command.
+    """
+    if type(action) is np.ndarray and action.shape == (2,):
+        u0, u1 = action.tolist()
+    else:
+        values = np.asarray(action, dtype=np.float64).ravel().tolist()
+        if len(values) != 2:
+            raise ValueError(f"action must have 2 components, got {len(values)}")
+        u0, u1 = values
+    clipped = 0
+    if not -1.0 <= u0 <= 1.0:
+        u0 = _saturated(u0, action)
+        clipped += 1
+    if not -1.0 <= u1 <= 1.0:
+        u1 = _saturated(u1, action)
+        clipped += 1
+    return u0, u1, clipped
+
+
+def _saturated(command: float, action) -> float:
+    """The end of [-1, 1] beyond which ``command`` lies; rejects a non-finite ``action``."""
+    if not math.isfinite(command):
+        raise ValueError(f"action must be finite (no NaN or inf), got {action!r}")
+    return 1.0 if command > 0 else -1.0
+
+
 # --------------------------------------------------------------------------------------------
 # The environment
 # --------------------------------------------------------------------------------------------
@@ -595,18 +633,30 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         self._height = checks.integer("height", height, 1, 480)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.control_step)}
-        low, high = cfg.observation_bounds()
+        self._initialize_spaces()
+        self._initialize_simulation()
+        self._initialize_task()
+        self._renderer = None
+        self._viewer = None
+        self._needs_reset = True
+
+    def _initialize_spaces(self) -> None:
+        """The action and observation spaces, and the bounds that the sanity check reads."""
+        low, high = self.config.observation_bounds()
         self.observation_space = spaces.Box(
             low.astype(np.float32), high.astype(np.float32), dtype=np.float32
         )
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self._low, self._high = low.tolist(), high.tolist()
+        self._sanity_bounds = tuple((i, self._low[i], self._high[i]) for i in _SANITY_ENTRIES)
 
-        self._initialize_simulation()
+    def _initialize_task(self) -> None:
+        """The configuration's numbers that every episode reads, as Python floats."""
+        cfg = self.config
         self._h = cfg.physics_step
-        self._start_angles = cfg.start_angles
         self._half_physics_step = 0.5 * cfg.physics_step
         self._rate = 1.0 / cfg.control_step
+        self._start_angles = cfg.start_angles
         weights = cfg.weights
         self._cost_weight = weights.cost_weight
         self._terminal_weight = weights.terminal_weight
@@ -619,9 +669,6 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             cfg.steps_for(cfg.duration_range[1]),
         )
         self._trajectory_rows = cfg.max_steps + 1
-        self._renderer = None
-        self._viewer = None
-        self._needs_reset = True
 
     def _initialize_simulation(self) -> None:
         """MuJoCo's model and data, the views into them that a step reads, the physics path."""
@@ -690,131 +737,35 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         # tests/test_arm_env.py's docstring).
         if self._needs_reset:
             raise RuntimeError("call reset() before step(); the episode has ended")
-        if type(action) is np.ndarray and action.shape == (2,):
-            u0, u1 = action.tolist()
-        else:
-            values = np.asarray(action, dtype=np.float64).ravel().tolist()
-            if len(values) != 2:
-                raise ValueError(f"action must have 2 components, got {len(values)}")
-            u0, u1 = values
-        clipped = 0
-        if not -1.0 <= u0 <= 1.0:
-            if not math.isfinite(u0):
-                raise ValueError(f"action must be finite (no NaN or inf), got {action!r}")
-            u0 = 1.0 if u0 > 0 else -1.0
-            clipped += 1
-        if not -1.0 <= u1 <= 1.0:
-            if not math.isfinite(u1):
-                raise ValueError(f"action must be finite (no NaN or inf), got {action!r}")
-            u1 = 1.0 if u1 > 0 else -1.0
-            clipped += 1
+        u0, u1, clipped = _clip_action(action)
         ctrl = self._ctrl
         ctrl[0] = u0
         ctrl[1] = u1
-        k = self._k
-        pushed = k in self._pulse_forces
-        q1, q2, w1, w2 = self._joint_state
+        forces = self._pulse_forces.get(self._k)
         if self._toggle_constraints:
-            # See _switch_constraints: skip the solver while no joint can reach a limit.
-            c2 = math.cos(q2)
-            m12 = _M12_0 + _M12_1 * c2
-            kinetic = (_M11_0 + _M11_1 * c2) * w1 * w1 + (2.0 * m12 * w1 + _M22 * w2) * w2
-            reach = self._reach_per_speed * math.sqrt(max(kinetic, 0.0)) + self._reach_at_rest
-            lo1, hi1, lo2, hi2 = self._limits
-            clear = not pushed and lo1 + reach < q1 < hi1 - reach and lo2 + reach < q2 < hi2 - reach
-            if clear == self._constraints_on:
-                self._switch_constraints(clear)
-        if pushed:
-            squares = self._advance_pushed(
-                self._pulse_forces[k], self._pulse_direction, self._ax, self._ay
-            )
-        else:
+            self._update_constraints(forces is not None)
+        if forces is None:
             squares = self._advance(u0, u1, self._activation, self._ax, self._ay)
-        bx, by, _, px, py, _, vx, vy, _, q1, q2, w1, w2 = self._sensors.tolist()
-        e1, e2 = self._act.tolist()
-        step_cost = squares / self._h
-        k += 1
-        self._k = k
-        self._joint_state = (q1, q2, w1, w2)
-        self._activation = (e1, e2)
-        jump = self._jump_step
-        if jump == k:
+        else:
+            squares = self._advance_pushed(forces, self._pulse_direction, self._ax, self._ay)
+        k = self._k = self._k + 1
+        jumped = k == self._jump_step
+        if jumped:
             self._target = self._jump_target
             self._mocap[0], self._mocap[1] = self._target
-        tx, ty = self._target
-        inv_a = self._inv_amplitude
-        duration = self._duration
-        s1, s2 = self._start_angles
-        vs = duration * inv_a
-        acs = duration * vs
-        o0 = q1 - s1
-        o1 = q2 - s2
-        o2 = w1 * duration
-        o3 = w2 * duration
-        o6 = (px - tx) * inv_a
-        o7 = (py - ty) * inv_a
-        o8 = vx * vs
-        o9 = vy * vs
-        o10 = bx * acs
-        o11 = by * acs
-        fraction = self._step_fraction
-        obs = [o0, o1, o2, o3, e1, e2, o6, o7, o8, o9, o10, o11]
-        obs += (1.0 - k * fraction, fraction, self._amplitude_obs)
-        # Sane: MuJoCo did not reset the state (time went on from 0 at the reset), the cost is
-        # finite, and the joint angles, speeds and hand acceleration lie within their bounds
-        # (NaN fails every comparison); every other entry then lies within its bounds too.
-        lo, hi = self._low, self._high
-        stable = (
-            abs(self.data.time - k * self._control_step) < self._half_physics_step
-            and squares < math.inf
-            and lo[0] <= o0 <= hi[0]
-            and lo[1] <= o1 <= hi[1]
-            and lo[2] <= o2 <= hi[2]
-            and lo[3] <= o3 <= hi[3]
-            and lo[10] <= o10 <= hi[10]
-            and lo[11] <= o11 <= hi[11]
-        )
+        obs, row = self._observe(k)
+        stable = self._is_stable(obs, squares, k)
         if not stable:
-            obs = np.clip(np.nan_to_num(np.asarray(obs), nan=0.0), lo, hi).tolist()
-            o6, o7, o8, o9, o10, o11 = obs[6:12]
-            if not squares < math.inf:
-                step_cost = 0.0
-        steps = self._steps
-        moving = k <= steps
-        if not moving:
-            step_cost = 0.0
-        self._cost += step_cost
-        potential = -math.sqrt(o6 * o6 + o7 * o7) if k < steps and stable else 0.0
-        reward_jerk = -self._cost_weight * step_cost / self._cost_norm
-        reward_progress = self._progress_weight * (potential - self._potential)
-        self._potential = potential
-        if k == steps or (moving and not stable):
-            reward_terminal = -self._terminal_weight * (
-                o6 * o6 + o7 * o7 + o8 * o8 + o9 * o9 + o10 * o10 + o11 * o11
-            )
-        else:
-            reward_terminal = 0.0
+            obs = np.clip(np.nan_to_num(np.asarray(obs), nan=0.0), self._low, self._high).tolist()
+        step_cost, reward_jerk, reward_terminal, reward_progress = self._rewards(
+            obs, squares, stable, k
+        )
         reward = step_reward(reward_jerk, reward_terminal, reward_progress)
         self._return += reward
         if clipped:
             self._clipped += clipped
         if stable:
-            self._trajectory.append(
-                (
-                    px,
-                    py,
-                    vx,
-                    vy,
-                    bx,
-                    by,
-                    (bx - self._ax) * self._rate,
-                    (by - self._ay) * self._rate,
-                    tx,
-                    ty,
-                )
-            )
-            self._ax = bx
-            self._ay = by
+            self._trajectory.append(row)
         info = {
             _JERK_TERM: reward_jerk,
             "reward_terminal": reward_terminal,
@@ -823,58 +774,31 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             "clipped_actions": clipped,
             "unstable": not stable,
         }
-        if jump >= 0:
-            info["target_jumped"] = jump == k
-        terminated = stable and k >= steps + self._hold_steps
+        if self._jump_step >= 0:
+            info["target_jumped"] = jumped
+        terminated = stable and k >= self._steps + self._hold_steps
         if terminated or not stable:
-            self._needs_reset = True
-            trajectory = EpisodeTrajectory(
-                TRAJECTORY_KEYS,
-                partial(
-                    _trajectory_arrays,
-                    self._trajectory,
-                    self._control_step,
-                    self._trajectory_rows,
-                ),
-            )
-            info["trajectory"] = trajectory
-            info["metrics"] = self._metrics(trajectory, stable)
+            self._end_episode(info, stable)
         observation = np.array(obs, dtype=np.float32)
         if self.render_mode == "human":
             self.render()
         return observation, reward, terminated, not stable, info
 
-    def _observe(self, k: int) -> list[float]:
-        """The observation after ``k`` control steps, from the simulated state (reset's path).
+    def _update_constraints(self, pushed: bool) -> None:
+        """Switch the constraint solver for this control step (see :meth:`_switch_constraints`).
 
-        ``step`` computes the same numbers inline (tested to agree bit for bit).
+        Off while no joint can reach a limit within the step; on otherwise, and while a pulse
+        pushes.
         """
-        ax, ay, _, px, py, _, vx, vy, _, q1, q2, w1, w2 = self._sensors.tolist()
-        e1, e2 = self._act.tolist()
-        tx, ty = self._target
-        inv_a = self._inv_amplitude
-        duration = self._duration
-        vs = duration * inv_a
-        acs = duration * vs
-        s1, s2 = self._start_angles
-        fraction = self._step_fraction
-        return [
-            q1 - s1,
-            q2 - s2,
-            w1 * duration,
-            w2 * duration,
-            e1,
-            e2,
-            (px - tx) * inv_a,
-            (py - ty) * inv_a,
-            vx * vs,
-            vy * vs,
-            ax * acs,
-            ay * acs,
-            1.0 - k * fraction,
-            fraction,
-            self._amplitude_obs,
-        ]
+        q1, q2, w1, w2 = self._joint_state
+        c2 = math.cos(q2)
+        m12 = _M12_0 + _M12_1 * c2
+        kinetic = (_M11_0 + _M11_1 * c2) * w1 * w1 + (2.0 * m12 * w1 + _M22 * w2) * w2
+        reach = self._reach_per_speed * math.sqrt(max(kinetic, 0.0)) + self._reach_at_rest
+        lo1, hi1, lo2, hi2 = self._limits
+        clear = not pushed and lo1 + reach < q1 < hi1 - reach and lo2 + reach < q2 < hi2 - reach
+        if clear == self._constraints_on:
+            self._switch_constraints(clear)
 
     def _switch_constraints(self, clear: bool) -> None:
         """Switch MuJoCo's constraint solver off (``clear``) or on again.
@@ -894,6 +818,110 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             options.disableflags &= ~self._constraint_bit
         self._constraints_on = not clear
 
+    def _observe(self, k: int) -> tuple[list[float], tuple[float, ...]]:
+        """Read the simulated state after ``k`` control steps (by ``reset`` and ``step``).
+
+        Returns the observation (the ``OBS_*`` layout) and the trajectory's row: the hand's
+        position, velocity and acceleration, its mean jerk since the previous reading
+        (x, y each; m, m/s, m/s^2, m/s^3) and the target (m). Keeps the joint state, the
+        activations and the hand acceleration, which the next step starts from.
+        """
+        ax, ay, _, px, py, _, vx, vy, _, q1, q2, w1, w2 = self._sensors.tolist()
+        e1, e2 = self._act.tolist()
+        self._joint_state = (q1, q2, w1, w2)
+        self._activation = (e1, e2)
+        tx, ty = self._target
+        inv_a = self._inv_amplitude
+        duration = self._duration
+        vs = duration * inv_a
+        acs = duration * vs
+        s1, s2 = self._start_angles
+        fraction = self._step_fraction
+        observation = [
+            q1 - s1,  # OBS_JOINT_ANGLE
+            q2 - s2,
+            w1 * duration,  # OBS_JOINT_VELOCITY
+            w2 * duration,
+            e1,  # OBS_ACTIVATION
+            e2,
+            (px - tx) * inv_a,  # OBS_HAND_POSITION
+            (py - ty) * inv_a,
+            vx * vs,  # OBS_HAND_VELOCITY
+            vy * vs,
+            ax * acs,  # OBS_HAND_ACCELERATION
+            ay * acs,
+            1.0 - k * fraction,  # OBS_TIME_TO_GO
+            fraction,  # OBS_STEP_FRACTION
+            self._amplitude_obs,  # OBS_AMPLITUDE
+        ]
+        rate = self._rate
+        jx = (ax - self._ax) * rate
+        jy = (ay - self._ay) * rate
+        self._ax = ax
+        self._ay = ay
+        return observation, (px, py, vx, vy, ax, ay, jx, jy, tx, ty)
+
+    def _is_stable(self, obs: list[float], squares: float, k: int) -> bool:
+        """Whether the simulation after ``k`` control steps is sane.
+
+        Sane: MuJoCo did not reset the state (time went on from 0 at the reset), the cost is
+        finite, and the joint angles, speeds and hand acceleration lie within their bounds
+        (NaN fails every comparison); every other entry then lies within its bounds too.
+        """
+        if not (
+            abs(self.data.time - k * self._control_step) < self._half_physics_step
+            and squares < math.inf
+        ):
+            return False
+        for i, low, high in self._sanity_bounds:
+            if not low <= obs[i] <= high:
+                return False
+        return True
+
+    def _rewards(
+        self, obs: list[float], squares: float, stable: bool, k: int
+    ) -> tuple[float, float, float, float]:
+        """The step's jerk cost (m^2/s^5) and its reward terms: jerk, terminal, progress.
+
+        ``squares`` is the step's sum of squared acceleration differences; only a finite cost
+        counts, in the movement window only. The terminal term scores ``obs`` at t = D, or
+        at the step in the movement that went unstable.
+        """
+        steps = self._steps
+        moving = k <= steps
+        step_cost = squares / self._h if moving and squares < math.inf else 0.0
+        self._cost += step_cost
+        ex = obs[_HAND_X]
+        ey = obs[_HAND_Y]
+        potential = -math.sqrt(ex * ex + ey * ey) if k < steps and stable else 0.0
+        reward_jerk = -self._cost_weight * step_cost / self._cost_norm
+        reward_progress = self._progress_weight * (potential - self._potential)
+        self._potential = potential
+        if k == steps or (moving and not stable):
+            vx, vy = obs[OBS_HAND_VELOCITY]
+            ax, ay = obs[OBS_HAND_ACCELERATION]
+            reward_terminal = -self._terminal_weight * (
+                ex * ex + ey * ey + vx * vx + vy * vy + ax * ax + ay * ay
+            )
+        else:
+            reward_terminal = 0.0
+        return step_cost, reward_jerk, reward_terminal, reward_progress
+
+    def _end_episode(self, info: dict[str, Any], stable: bool) -> None:
+        """Add the episode's trajectory and metrics (lazy) to the last step's ``info``."""
+        self._needs_reset = True
+        trajectory = EpisodeTrajectory(
+            TRAJECTORY_KEYS,
+            partial(
+                _trajectory_arrays,
+                self._trajectory,
+                self._control_step,
+                self._trajectory_rows,
+            ),
+        )
+        info["trajectory"] = trajectory
+        info["metrics"] = self._metrics(trajectory, stable)
+
     # ---- reset -------------------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -901,6 +929,30 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         cfg = self.config
         u = draw_uniforms(self.np_random)
         start = self._start_hand
+        offset, steps = self._draw_reach(u)
+        start_angles = self._start_posture
+        if options:
+            start, target, steps, start_angles = self._apply_options(options, offset, steps)
+        else:
+            target = start + offset
+        amplitude = self._set_reach(start, target, steps)
+        if cfg.target_jump or cfg.perturbation:
+            self._draw_variants(Draws(u), start, target, steps, bool(options))
+        self._reset_simulation(start_angles)
+        obs = np.array(self._start_recording(), dtype=np.float32)
+        info = {
+            "start": np.array(start, dtype=np.float64),
+            "target": np.array(target, dtype=np.float64),
+            "duration": self._duration,
+            "amplitude": amplitude,
+        }
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def _draw_reach(self, u: np.ndarray) -> tuple[np.ndarray, int]:
+        """The target's offset (m) from the start and the movement's control steps, drawn."""
+        cfg = self.config
         if cfg.random_targets:
             lo, hi = cfg.amplitude_range
             distance = lo + (hi - lo) * float(u[0])
@@ -912,11 +964,15 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             ]
         n_lo, n_hi = self._step_range
         steps = n_lo + min(int(u[3] * (n_hi - n_lo + 1)), n_hi - n_lo)
-        start_angles = self._start_posture
-        if options:
-            start, target, steps, start_angles = self._apply_options(options, offset, steps)
-        else:
-            target = start + offset
+        return offset, steps
+
+    def _set_reach(self, start: np.ndarray, target: np.ndarray, steps: int) -> float:
+        """Set the episode's reach from ``start`` to ``target`` (m) in ``steps`` control steps.
+
+        Sets the normalisers of the observation and the jerk term, and no jump or push (the
+        variants' draws follow). Returns the amplitude A (m).
+        """
+        cfg = self.config
         duration = steps * cfg.control_step
         amplitude = math.hypot(*(target - start).tolist())
         self._start = start
@@ -934,32 +990,20 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         self._pulse_forces: dict[int, list[float]] = {}
         self._pulse_step = -1
         self._pulse_direction = (0.0, 0.0)
-        if cfg.target_jump or cfg.perturbation:
-            self._draw_variants(Draws(u), start, target, steps, bool(options))
-        self._reset_simulation(start_angles)
+        return amplitude
+
+    def _start_recording(self) -> list[float]:
+        """Zero the episode's counts and sums and record the reset state; its observation."""
         self._needs_reset = False
         self._k = 0
         self._cost = 0.0
         self._return = 0.0
         self._clipped = 0
         self._potential = -1.0
-        ax, ay, _, px, py, _, vx, vy, _, q1, q2, w1, w2 = self._sensors.tolist()
-        e1, e2 = self._act.tolist()
-        self._ax, self._ay = ax, ay
-        self._joint_state = (q1, q2, w1, w2)
-        self._activation = (e1, e2)
-        tx, ty = self._target
-        self._trajectory = [(px, py, vx, vy, ax, ay, math.nan, math.nan, tx, ty)]
-        obs = np.array(self._observe(0), dtype=np.float32)
-        info = {
-            "start": np.array(start, dtype=np.float64),
-            "target": np.array(target, dtype=np.float64),
-            "duration": duration,
-            "amplitude": amplitude,
-        }
-        if self.render_mode == "human":
-            self.render()
-        return obs, info
+        self._ax = self._ay = math.nan  # no jerk at the reset
+        obs, row = self._observe(0)
+        self._trajectory = [row]
+        return obs
 
     def _apply_options(self, options: dict[str, Any], offset: np.ndarray, steps: int):
         cfg = self.config

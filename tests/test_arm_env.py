@@ -231,8 +231,8 @@ def test_observation_decodes_to_the_simulated_state():
     for _ in range(20):
         obs, *_ = env.step(rng.uniform(-1, 1, 2))
     assert obs.shape == (OBS_SIZE,) and obs.dtype == np.float32
-    # step's inline observation is reset's _observe of the same state, bit for bit.
-    np.testing.assert_array_equal(obs, np.array(env._observe(20), dtype=np.float32))
+    # The observation is what _observe (reset and step alike) reads from the simulated state.
+    np.testing.assert_array_equal(obs, np.array(env._observe(20)[0], dtype=np.float32))
     decoded = decode_observation(env.config, obs)
     data = env.data
     target = info["target"]
