@@ -43,8 +43,7 @@ def episode_metrics(
     cost: np.ndarray,
     returns: np.ndarray,
     clipped: np.ndarray,
-    jump_step: np.ndarray,
-    pulse_step: np.ndarray,
+    event_steps: dict[str, np.ndarray],
 ) -> dict[str, np.ndarray]:
     """Metrics of E finished episodes from their recorded states (E, T, dim), NaN padded."""
     h = config.control_step
@@ -67,10 +66,10 @@ def episode_metrics(
         returns=returns,
     )
     result["clipped_actions"] = np.asarray(clipped, dtype=np.float64)
-    if config.target_jump:
-        result.update(config.target_jump.metrics(jump_step, h))
-    if config.perturbation:
-        result.update(config.perturbation.metrics(pulse_step, h))
+    for default in config.VARIANTS:
+        variant = getattr(config, default.switch)
+        if variant:
+            result.update(variant.metrics(event_steps[default.switch], h))
     return result
 
 
@@ -116,7 +115,7 @@ def point_metrics(
 
 def single_episode_arguments(config, trajectory, target, summary) -> tuple:
     """:func:`episode_metrics` arguments for one episode of the single environment."""
-    steps, start, cost, returns, clipped, jump_step, pulse_step = summary
+    steps, start, cost, returns, clipped, event_steps = summary
     return (
         config,
         np.array([steps]),
@@ -127,8 +126,7 @@ def single_episode_arguments(config, trajectory, target, summary) -> tuple:
         np.array([cost]),
         np.array([returns]),
         np.array([clipped]),
-        np.array([jump_step]),
-        np.array([pulse_step]),
+        {switch: np.array([step]) for switch, step in event_steps.items()},
     )
 
 
@@ -216,9 +214,13 @@ class PointReachBatch:
         self.cost_coef = np.ones(copies)  # -cost_weight * h / J_n: reward per unit |u|^2
         self.inv_steps = np.ones(copies)
         self.target_scaled = np.zeros((copies, dim))  # target / A, for the position error
-        self.jump_step = np.full(copies, -1, dtype=np.int64)
+        #: Variant switch -> the step of its event in each copy (-1: none this episode).
+        self.event_steps = {
+            variant.switch: np.full(copies, -1, dtype=np.int64) for variant in config.VARIANTS
+        }
+        self.jump_step = self.event_steps["target_jump"]
         self.jump_target = np.zeros((copies, dim))
-        self.pulse_step = np.full(copies, -1, dtype=np.int64)
+        self.pulse_step = self.event_steps["perturbation"]
         self.pulse_direction = np.zeros((copies, dim))
         self.potential = np.zeros(copies)
         self.cost = np.zeros(copies)
@@ -235,6 +237,7 @@ class PointReachBatch:
         """Start new episodes in copies ``index`` from their uniform draws (len(index), K)."""
         cfg, dim = self.config, self.dim
         draws = Draws(uniforms)
+        self.draws = draws  # of the copies ``index``: what a subclass's variant draws from
         lo, hi = cfg.amplitude_range
         amplitude = lo + (hi - lo) * draws.amplitude
         direction = unit_directions(dim, *draws.direction)
@@ -467,7 +470,6 @@ class PointReachBatch:
             self.cost[index],
             self.returns[index],
             self.clipped[index],
-            self.jump_step[index],
-            self.pulse_step[index],
+            {switch: steps[index] for switch, steps in self.event_steps.items()},
         )
         return point_metrics(self.config, arguments, (np.asarray(index), self.copies))

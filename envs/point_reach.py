@@ -144,6 +144,8 @@ class PointReachEnv(HorizonSpec, gym.Env):
       (s) says when. The pulse's jerk counts in the cost. Needs cost_order 3.
     - ``render_mode=None``: ``None``, ``"rgb_array"`` or ``"human"`` (see Rendering).
     - ``width=256``, ``height=256``: frame size (pixels), 16..4096 each.
+    - ``**extra``: the keywords of a subclass's own variants (its ``config_class``'s
+      parameters); any other keyword is a ``TypeError``.
 
     ## Version History
     - v0: initial version.
@@ -151,6 +153,9 @@ class PointReachEnv(HorizonSpec, gym.Env):
 
     #: ``render_fps`` is 1 / control_step (100 by default) on each instance.
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
+    #: The configuration class: a subclass with variants of its own names its subclass of
+    #: :class:`PointReachConfig` here, and takes their keywords through ``**extra``.
+    config_class = PointReachConfig
 
     def __init__(
         self,
@@ -176,9 +181,14 @@ class PointReachEnv(HorizonSpec, gym.Env):
         render_mode: str | None = None,
         width: int = 256,
         height: int = 256,
+        **extra: Any,
     ):
         # The constructor's arguments, as given: what a copy is rebuilt from.
-        self._init_kwargs = {key: value for key, value in locals().items() if key != "self"}
+        arguments = locals()
+        self._init_kwargs = {
+            key: value for key, value in arguments.items() if key not in ("self", "extra")
+        }
+        self._init_kwargs.update(extra)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
@@ -187,7 +197,7 @@ class PointReachEnv(HorizonSpec, gym.Env):
         self.render_mode = render_mode
         self._width = checks.integer("width", width, 16, 4096)
         self._height = checks.integer("height", height, 16, 4096)
-        self.config = PointReachConfig.from_env_kwargs(self._init_kwargs)
+        self.config = self.config_class.from_env_kwargs(self._init_kwargs)
         # The single env keeps its own scalar state and trajectory; the batch draws episodes.
         self._batch = PointReachBatch(self.config, 1, record=False)
         bounds = np.repeat(self.config.observation_bounds(), dim)
@@ -217,6 +227,17 @@ class PointReachEnv(HorizonSpec, gym.Env):
         self.metadata = {**self.metadata, "render_fps": round(fps) if _whole(fps) else fps}
         self._canvas: point_render.Canvas | None = None
         self._window = None
+
+    @property
+    def batch(self) -> PointReachBatch:
+        """The batched core that draws this env's episodes (one copy): its ``draws`` of the
+        current episode and its ``event_steps``, for variants of a subclass."""
+        return self._batch
+
+    @property
+    def elapsed_steps(self) -> int:
+        """Control steps taken in the current episode."""
+        return self._k
 
     @property
     def cost_order(self) -> int:
@@ -345,8 +366,7 @@ class PointReachEnv(HorizonSpec, gym.Env):
             self._cost,
             self._return,
             self._clipped,
-            self._jump_step,
-            self._pulse_step,
+            {switch: int(steps[0]) for switch, steps in self._batch.event_steps.items()},
         )
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

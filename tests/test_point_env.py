@@ -82,7 +82,7 @@ def test_docstring_defaults_match_the_signature():
     documented = dict(re.findall(r"``(\w+)=([^`]+)``", doc))
     assert documented, "the docstring documents no defaults"
     for name, parameter in signature.parameters.items():
-        if name == "self":
+        if name == "self" or parameter.kind is parameter.VAR_KEYWORD:
             continue
         assert name in documented, f"{name} is not documented with its default"
         assert documented[name] == repr(parameter.default), name

@@ -27,7 +27,7 @@ def _constructor(env_class) -> dict:
     return {
         name: p.default
         for name, p in parameters.items()
-        if name != "self" and name not in RENDER_ARGUMENTS
+        if name != "self" and name not in RENDER_ARGUMENTS and p.kind is not p.VAR_KEYWORD
     }
 
 
