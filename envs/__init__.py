@@ -19,15 +19,19 @@ from envs.analytic import (
     peak_to_mean_speed_ratio,
     quintic_to_rest,
 )
-from envs.registration import ENV_IDS, POINT_ENV_IDS, register_suite
+from envs.registration import ARM_ENV_IDS, ENV_IDS, POINT_ENV_IDS, register_suite
+from envs.tasks import TASKS, TaskSpec, register_task, task_spec
 
 _check_install()
 register_suite()
 
 __all__ = [
+    "ARM_ENV_IDS",
     "ENV_IDS",
     "POINT_ENV_IDS",
+    "TASKS",
     "QuinticPlan",
+    "TaskSpec",
     "cost_constant",
     "discrete_min_derivative_cost",
     "discrete_min_jerk_cost",
@@ -37,4 +41,6 @@ __all__ = [
     "min_jerk_cost",
     "peak_to_mean_speed_ratio",
     "quintic_to_rest",
+    "register_task",
+    "task_spec",
 ]
