@@ -31,6 +31,7 @@ import numpy as np
 from agents.rollouts import baseline_records
 from envs import checks
 from envs.point_reach import PointReachConfig
+from envs.tasks import TASKS
 from envs.variants import variant_parameters
 
 #: Terminal weight that makes the point-mass optimum land at rest (error about 1e-6 of A).
@@ -101,6 +102,15 @@ def push_onset_floor(
         env.close()
 
 
+def _point_jump_task() -> str:
+    """The suite's 2-D point-mass task with target jumps: the model of :func:`jump_floor`."""
+    return next(
+        spec.id
+        for spec in TASKS
+        if spec.family == "point" and spec.variants == ("target_jump",) and spec.kwargs["dim"] == 2
+    )
+
+
 def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.ndarray:
     """Per episode, the ``jerk_ratio`` of the causal optimum that lands at rest.
 
@@ -128,5 +138,5 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
         "terminal_weight": HARD_TERMINAL_WEIGHT,
         "action_scale": UNBOUNDED_ACTION_SCALE,
     }
-    records = baseline_records("optimal", "MinJerk/PointReach2D-TargetJump-v0", count, seed, kwargs)
+    records = baseline_records("optimal", _point_jump_task(), count, seed, kwargs)
     return np.array([r["jerk_ratio"] for r in records])
