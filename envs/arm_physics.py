@@ -243,7 +243,13 @@ class FastStepper(Stepper):
                 squares += dx * dx + dy * dy
                 ax = bx
                 ay = by
-        return self._finish(squares, ax, ay)
+        # The final state's forward dynamics, and the last difference to its acceleration.
+        self._mj_forward(model, data)
+        bx, by = self._acceleration.tolist()
+        dx = bx - ax
+        dy = by - ay
+        squares += dx * dx + dy * dy
+        return squares
 
 
 def _filters_with_runge_kutta(mujoco, model: mujoco.MjModel) -> bool:

@@ -421,28 +421,6 @@ def _trajectory_arrays(
     }
 
 
-def _clip_action(action) -> tuple[float, float, int]:
-    """The two commands of ``action`` as floats clipped to [-1, 1], and how many were clipped.
-
-    Raises ``ValueError`` for an action of another size, or with a NaN or infinite command.
-    """
-    if type(action) is np.ndarray and action.shape == (2,):
-        u0, u1 = action.tolist()
-    else:
-        values = np.asarray(action, dtype=np.float64).ravel().tolist()
-        if len(values) != 2:
-            raise ValueError(f"action must have 2 components, got {len(values)}")
-        u0, u1 = values
-    clipped = 0
-    if not -1.0 <= u0 <= 1.0:
-        u0 = _saturated(u0, action)
-        clipped += 1
-    if not -1.0 <= u1 <= 1.0:
-        u1 = _saturated(u1, action)
-        clipped += 1
-    return u0, u1, clipped
-
-
 def _saturated(command: float, action) -> float:
     """The end of [-1, 1] beyond which ``command`` lies; rejects a non-finite ``action``."""
     if not math.isfinite(command):
@@ -737,10 +715,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         # tests/test_arm_env.py's docstring).
         if self._needs_reset:
             raise RuntimeError("call reset() before step(); the episode has ended")
-        u0, u1, clipped = _clip_action(action)
-        ctrl = self._ctrl
-        ctrl[0] = u0
-        ctrl[1] = u1
+        u0, u1, clipped = self._apply_action(action)
         forces = self._pulse_forces.get(self._k)
         if self._toggle_constraints:
             self._update_constraints(forces is not None)
@@ -754,26 +729,26 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             self._target = self._jump_target
             self._mocap[0], self._mocap[1] = self._target
         obs, row = self._observe(k)
-        stable = self._is_stable(obs, squares, k)
+        # Sane: MuJoCo did not reset the state (its time restarts at 0), the cost is finite and
+        # the joint angles and speeds and the hand acceleration are within bounds (not NaN).
+        stable = (
+            abs(self.data.time - k * self._control_step) < self._half_physics_step
+            and squares < math.inf
+        )
+        if stable:
+            for i, low, high in self._sanity_bounds:
+                if not low <= obs[i] <= high:
+                    stable = False
+                    break
         if not stable:
             obs = np.clip(np.nan_to_num(np.asarray(obs), nan=0.0), self._low, self._high).tolist()
-        step_cost, reward_jerk, reward_terminal, reward_progress = self._rewards(
-            obs, squares, stable, k
-        )
-        reward = step_reward(reward_jerk, reward_terminal, reward_progress)
-        self._return += reward
+        reward, info = self._reward(obs, squares, stable, k)
+        info["clipped_actions"] = clipped
+        info["unstable"] = not stable
         if clipped:
             self._clipped += clipped
         if stable:
             self._trajectory.append(row)
-        info = {
-            _JERK_TERM: reward_jerk,
-            "reward_terminal": reward_terminal,
-            "reward_progress": reward_progress,
-            "jerk_cost": step_cost,
-            "clipped_actions": clipped,
-            "unstable": not stable,
-        }
         if self._jump_step >= 0:
             info["target_jumped"] = jumped
         terminated = stable and k >= self._steps + self._hold_steps
@@ -783,6 +758,30 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         if self.render_mode == "human":
             self.render()
         return observation, reward, terminated, not stable, info
+
+    def _apply_action(self, action) -> tuple[float, float, int]:
+        """Write ``action``, clipped to [-1, 1], to ctrl; the commands and how many were clipped.
+
+        Raises ``ValueError`` for an action of another size, or with a NaN or infinite command.
+        """
+        if type(action) is np.ndarray and action.shape == (2,):
+            u0, u1 = action.tolist()
+        else:
+            values = np.asarray(action, dtype=np.float64).ravel().tolist()
+            if len(values) != 2:
+                raise ValueError(f"action must have 2 components, got {len(values)}")
+            u0, u1 = values
+        clipped = 0
+        if not -1.0 <= u0 <= 1.0:
+            u0 = _saturated(u0, action)
+            clipped += 1
+        if not -1.0 <= u1 <= 1.0:
+            u1 = _saturated(u1, action)
+            clipped += 1
+        ctrl = self._ctrl
+        ctrl[0] = u0
+        ctrl[1] = u1
+        return u0, u1, clipped
 
     def _update_constraints(self, pushed: bool) -> None:
         """Switch the constraint solver for this control step (see :meth:`_switch_constraints`).
@@ -861,31 +860,14 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         self._ay = ay
         return observation, (px, py, vx, vy, ax, ay, jx, jy, tx, ty)
 
-    def _is_stable(self, obs: list[float], squares: float, k: int) -> bool:
-        """Whether the simulation after ``k`` control steps is sane.
-
-        Sane: MuJoCo did not reset the state (time went on from 0 at the reset), the cost is
-        finite, and the joint angles, speeds and hand acceleration lie within their bounds
-        (NaN fails every comparison); every other entry then lies within its bounds too.
-        """
-        if not (
-            abs(self.data.time - k * self._control_step) < self._half_physics_step
-            and squares < math.inf
-        ):
-            return False
-        for i, low, high in self._sanity_bounds:
-            if not low <= obs[i] <= high:
-                return False
-        return True
-
-    def _rewards(
+    def _reward(
         self, obs: list[float], squares: float, stable: bool, k: int
-    ) -> tuple[float, float, float, float]:
-        """The step's jerk cost (m^2/s^5) and its reward terms: jerk, terminal, progress.
+    ) -> tuple[float, dict[str, Any]]:
+        """The step's reward and an info of its three terms and its jerk cost (m^2/s^5).
 
         ``squares`` is the step's sum of squared acceleration differences; only a finite cost
         counts, in the movement window only. The terminal term scores ``obs`` at t = D, or
-        at the step in the movement that went unstable.
+        at the step in the movement that went unstable. Adds the reward to the return.
         """
         steps = self._steps
         moving = k <= steps
@@ -905,7 +887,14 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             )
         else:
             reward_terminal = 0.0
-        return step_cost, reward_jerk, reward_terminal, reward_progress
+        reward = step_reward(reward_jerk, reward_terminal, reward_progress)
+        self._return += reward
+        return reward, {
+            _JERK_TERM: reward_jerk,
+            "reward_terminal": reward_terminal,
+            "reward_progress": reward_progress,
+            "jerk_cost": step_cost,
+        }
 
     def _end_episode(self, info: dict[str, Any], stable: bool) -> None:
         """Add the episode's trajectory and metrics (lazy) to the last step's ``info``."""
