@@ -1,0 +1,345 @@
+"""Wrappers that give generic RL learners a reward and action scale they can use.
+
+The suite's reward (``reward_<cost> + reward_terminal + reward_progress``, docs/tasks.md) puts
+nearly all of an episode's return in one number paid at the last step: the terminal term is
+-terminal_weight (1000 on the point mass, 100 on the arm) for an episode that does not move,
+where the jerk term of an optimal reach is about -1; random actions score -1e5 and more. The
+wrappers here change what a learner sees and never what the benchmark scores: the wrapped env
+steps the same env with the same commands (``action_fraction`` aside, which only rescales
+them), and ``info`` still holds the env's own reward terms and, at the episode's end, its
+``info["metrics"]`` and ``info["trajectory"]``, untouched (``metrics["return"]`` stays the
+env's return).
+
+- :class:`TerminalPotential`: the terminal term paid as a potential difference along the
+  episode (Ng, Harada & Russell 1999). Phi(s) = -terminal_weight * |e(s)|^2, e the scaled
+  state error that the terminal term scores at the end (position, velocity, acceleration in
+  units of A and D), and the reward becomes
+  ``reward - reward_terminal + gamma * Phi(s') - Phi(s)`` with Phi at the scoring step equal to
+  ``reward_terminal / gamma``. Every return (discounted by ``gamma``) changes by the constant
+  -Phi(s_0) = terminal_weight, the start being at rest one amplitude from the target.
+- :class:`ScaleReward`: a constant factor on the reward.
+- :class:`ActionFraction`: the policy's action box [-1, 1] maps to a fraction of the env's.
+- :class:`ClipObservation`: observations clipped to [-bound, bound] (and the space with them).
+- :class:`GenericLearnerWrapper`: the four in one, with the settings docs/generic_learners.md
+  measured.
+
+Importing this module imports neither torch nor MuJoCo.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from envs import checks
+from envs.tasks import family_of
+
+__all__ = [
+    "ActionFraction",
+    "ClipObservation",
+    "GenericLearnerWrapper",
+    "ScaleReward",
+    "TerminalPotential",
+]
+
+
+def _fraction(name: str, value) -> float:
+    """A finite real in (0, 1]."""
+    value = checks.positive(name, value)
+    if value > 1.0:
+        raise ValueError(f"{name} must be in (0, 1], got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """What the potentials read of a suite environment."""
+
+    #: The scaled position error's length: the first entries of the errors (``dim``, arm 2).
+    dim: int
+    #: The observation's index of the time to go (fraction of D; the control step 1/N follows).
+    time_to_go: int
+    #: The scaled state errors, float64: ``reader(env.unwrapped, reset_info)``.
+    reader: Any
+
+
+def _layout(env: gym.Env) -> _Layout:
+    """The layout of a suite environment (point mass or arm); ValueError for any other."""
+    base = env.unwrapped
+    config = getattr(base, "config", None)
+    family = family_of(config)
+    if family == "point":
+        return _Layout(config.dim, config.cost_order * config.dim, _point_errors)
+    if family == "arm":
+        from envs.arm_reach import OBS_TIME_TO_GO  # the env exists: MuJoCo is loaded already
+
+        return _Layout(2, OBS_TIME_TO_GO, _arm_errors)
+    raise ValueError(
+        "env must be a point-mass or arm environment of the suite (its unwrapped env's config "
+        f"a PointReachConfig or ArmReachConfig), got {base!r}"
+    )
+
+
+def _point_errors(base: Any, info: dict[str, Any]) -> np.ndarray:
+    """The point mass's scaled state errors in float64, from its exact state.
+
+    The same numbers in the same order (position block, velocity block, ...) as the
+    observation's first ``n * dim`` entries before their float32 cast.
+    """
+    scales = base._scales
+    s0 = scales[0]
+    errors = [(zd[0] - td) * s0 for zd, td in zip(base._z, base._target)]
+    for r in range(1, len(scales)):
+        sr = scales[r]
+        errors += [zd[r] * sr for zd in base._z]
+    return np.array(errors, dtype=np.float64)
+
+
+#: The arm's hand sensors (MuJoCo names) of position, velocity and acceleration.
+_ARM_HAND_SENSORS = ("hand_framepos", "hand_framelinvel", "hand_framelinacc")
+
+
+def _arm_errors(base: Any, info: dict[str, Any]) -> np.ndarray:
+    """The arm's scaled hand errors in float64, from MuJoCo's sensors, the target (the mocap
+    body the env moves) and the episode's A and D (``reset``'s info)."""
+    data = base.data
+    amplitude, duration = info["amplitude"], info["duration"]
+    position, velocity, acceleration = (data.sensor(name).data[:2] for name in _ARM_HAND_SENSORS)
+    return np.concatenate(
+        [
+            (position - data.mocap_pos[0, :2]) / amplitude,
+            velocity * (duration / amplitude),
+            acceleration * (duration**2 / amplitude),
+        ]
+    )
+
+
+class TerminalPotential(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """The terminal term paid as a potential difference along the episode.
+
+    With Phi(s) = -terminal_weight * |e(s)|^2, e the scaled state error the terminal term
+    scores (``sum_k |x^(k) - target^(k)|^2 (D^k/A)^2``: the point mass's first ``n * dim``
+    observation entries, the arm's ``obs[6:12]``), each step's reward becomes
+
+        reward - reward_terminal + gamma * Phi(s') - Phi(s)
+               + (gamma - 1) * progress_weight * Phi_progress(s')
+
+    where Phi(s') at the step that pays the terminal term is ``reward_terminal / gamma`` and
+    grows by 1/gamma a step after it (so an arm's hold adds nothing), and Phi_progress is the
+    env's own progress potential, -|x - target| / A, 0 from the scoring step on. The last term
+    is 0 at ``gamma = 1``; below 1 it turns the env's progress term into the same discounted
+    potential difference, gamma * Phi_progress(s') - Phi_progress(s). So the return discounted
+    by ``gamma`` is that of ``reward_<cost> + reward_terminal`` plus the constant
+    -Phi(s_0) - progress_weight * Phi_progress(s_0) = terminal_weight + progress_weight (the
+    start is at rest one amplitude from the target), and at ``gamma = 1`` every return is the
+    env's plus terminal_weight. The optimal policy of the discounted return is that of the
+    env's reward without the shaping (Ng, Harada & Russell 1999): pass the learner's discount
+    as ``gamma``.
+
+    The scoring step is the one whose time to go falls below half a control step (the
+    episode's end on the point mass, t = D on the arm) or an arm's unstable step. A
+    ``TimeLimit`` that cuts an episode before it pays no terminal term, and the shaped return
+    then ends at Phi of the last state. The point mass's errors are read in float64 from its
+    exact state; the arm's from MuJoCo's hand sensors, the
+    target (the mocap body) and reset's A and D (all float64). The shaping of the step is in
+    ``info["reward_potential"]``; every other ``info`` entry is the env's.
+    """
+
+    def __init__(self, env: gym.Env, gamma: float = 1.0):
+        gym.utils.RecordConstructorArgs.__init__(self, gamma=gamma)
+        gym.Wrapper.__init__(self, env)
+        self.gamma = _fraction("gamma", gamma)
+        self._layout = _layout(env)
+        weights = env.unwrapped.config.weights
+        self._terminal_weight = weights.terminal_weight
+        self._progress_weight = weights.progress_weight
+        self._base = env.unwrapped
+        self._episode: dict[str, Any] = {}
+        self._phi = 0.0
+        self._paid = False
+
+    def _errors(self) -> np.ndarray:
+        return self._layout.reader(self._base, self._episode)
+
+    def _potential(self, errors: np.ndarray) -> float:
+        return -self._terminal_weight * float(errors @ errors)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        observation, info = self.env.reset(seed=seed, options=options)
+        self._episode = {key: info[key] for key in ("amplitude", "duration")}
+        self._phi = self._potential(self._errors())
+        self._paid = False
+        return observation, info
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        gamma = self.gamma
+        terminal = float(info["reward_terminal"])
+        progress_next = 0.0
+        if self._paid:
+            phi_next = self._phi / gamma
+        elif self._scores(observation, info):
+            phi_next = terminal / gamma
+            self._paid = True
+        else:
+            errors = self._errors()
+            phi_next = self._potential(errors)
+            position = errors[: self._layout.dim]
+            progress_next = -math.sqrt(float(position @ position))
+        shaping = gamma * phi_next - self._phi
+        if gamma != 1.0:
+            shaping += (gamma - 1.0) * self._progress_weight * progress_next
+        self._phi = phi_next
+        info["reward_potential"] = shaping
+        return observation, float(reward) - terminal + shaping, terminated, truncated, info
+
+    def _scores(self, observation: np.ndarray, info: dict[str, Any]) -> bool:
+        """Whether this step pays the terminal term (time to go below half a step, or unstable)."""
+        left = float(observation[self._layout.time_to_go])
+        step = float(observation[self._layout.time_to_go + 1])
+        return left < 0.5 * step or bool(info.get("unstable", False))
+
+
+class ScaleReward(gym.RewardWrapper, gym.utils.RecordConstructorArgs):
+    """The reward times a constant ``scale`` (> 0): returns scale with it, nothing else."""
+
+    def __init__(self, env: gym.Env, scale: float):
+        gym.utils.RecordConstructorArgs.__init__(self, scale=scale)
+        gym.RewardWrapper.__init__(self, env)
+        self.scale = checks.positive("reward_scale", scale)
+
+    def reward(self, reward):
+        return float(reward) * self.scale
+
+
+class ActionFraction(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
+    """The policy's action box [-1, 1] mapped onto ``fraction`` (0, 1] of the env's box.
+
+    The action is clipped to [-1, 1] and multiplied by ``fraction``: the env receives commands
+    in [-fraction, fraction], so commands beyond that are out of reach (the feasible set
+    shrinks; docs/generic_learners.md gives the peak of the optimal command of each task) and
+    the env never clips (``info["clipped_actions"]`` and the metric of that name count the
+    env's clipping, now none). Exploration noise of a given size in the policy's units is a
+    ``fraction`` times smaller command. A NaN or infinite action still raises the env's
+    ``ValueError``.
+    """
+
+    def __init__(self, env: gym.Env, fraction: float):
+        gym.utils.RecordConstructorArgs.__init__(self, fraction=fraction)
+        gym.ActionWrapper.__init__(self, env)
+        space = env.action_space
+        unit = isinstance(space, spaces.Box) and np.all(space.low == -1) and np.all(space.high == 1)
+        if not unit:
+            raise ValueError(f"env's action space must be Box(-1, 1), got {space!r}")
+        self.fraction = _fraction("action_fraction", fraction)
+
+    def action(self, action):
+        action = np.asarray(action, dtype=np.float64)
+        finite = np.isfinite(action)
+        # Non-finite entries pass unclipped so that the env raises on them.
+        return np.where(finite, np.clip(action, -1.0, 1.0) * self.fraction, action)
+
+
+class ClipObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """Observations clipped to [-bound, bound]; the observation space is clipped with them."""
+
+    def __init__(self, env: gym.Env, bound: float):
+        gym.utils.RecordConstructorArgs.__init__(self, bound=bound)
+        gym.ObservationWrapper.__init__(self, env)
+        self.bound = checks.positive("clip_obs", bound)
+        space = env.observation_space
+        if not isinstance(space, spaces.Box):
+            raise ValueError(f"env's observation space must be a Box, got {space!r}")
+        low = np.clip(space.low, -self.bound, self.bound).astype(space.dtype)
+        high = np.clip(space.high, -self.bound, self.bound).astype(space.dtype)
+        self.observation_space = spaces.Box(low, high, dtype=space.dtype)
+
+    def observation(self, observation):
+        space = self.observation_space
+        return np.clip(observation, space.low, space.high).astype(space.dtype)
+
+
+class GenericLearnerWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """A suite task as generic RL learners can use it, its benchmark scores unchanged.
+
+    Composes, innermost first: :class:`TerminalPotential` (``terminal_as_potential``, with
+    ``gamma``), :class:`ScaleReward` (``reward_scale``), :class:`ActionFraction`
+    (``action_fraction``) and :class:`ClipObservation` (``clip_obs``); each is left out at its
+    neutral value (False, 1, 1, None). ``info["metrics"]`` and ``info["trajectory"]`` are the
+    env's, as is every reward term in ``info``.
+
+    Args:
+        env: a point-mass or arm environment of the suite (``gym.make("MinJerk/...")``).
+        terminal_as_potential: pay the terminal term as a potential difference along the
+            episode; the return changes by the constant terminal_weight (at ``gamma = 1``).
+        gamma: the learner's discount, in (0, 1]: the potentials' discount, so that the
+            discounted return changes by a constant too.
+        reward_scale: a constant factor (> 0) on the reward, after the shaping.
+        action_fraction: in (0, 1]: the policy's [-1, 1] maps onto this fraction of the env's
+            action box. It shrinks the feasible set: keep it above the peak of the optimal
+            command (point mass 0.47, arm 0.094; docs/generic_learners.md).
+        clip_obs: None, or a bound (> 0) to which observations are clipped.
+
+    Wrap it in ``gym.make(..., )`` chains, ``gym.make_vec(..., wrappers=[...])`` or SB3's
+    ``make_vec_env(..., wrapper_class=GenericLearnerWrapper, wrapper_kwargs={...})``; it
+    pickles with the env.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        terminal_as_potential: bool = True,
+        gamma: float = 1.0,
+        reward_scale: float = 1.0,
+        action_fraction: float = 1.0,
+        clip_obs: float | None = None,
+    ):
+        if not isinstance(terminal_as_potential, bool):
+            raise ValueError(
+                f"terminal_as_potential must be True or False, got {terminal_as_potential!r}"
+            )
+        gamma = _fraction("gamma", gamma)
+        reward_scale = checks.positive("reward_scale", reward_scale)
+        action_fraction = _fraction("action_fraction", action_fraction)
+        if clip_obs is not None:
+            clip_obs = checks.positive("clip_obs", clip_obs)
+        inner = env
+        if terminal_as_potential:
+            inner = TerminalPotential(inner, gamma=gamma)
+        if reward_scale != 1.0:
+            inner = ScaleReward(inner, reward_scale)
+        if action_fraction != 1.0:
+            inner = ActionFraction(inner, action_fraction)
+        if clip_obs is not None:
+            inner = ClipObservation(inner, clip_obs)
+        gym.utils.RecordConstructorArgs.__init__(
+            self,
+            terminal_as_potential=terminal_as_potential,
+            gamma=gamma,
+            reward_scale=reward_scale,
+            action_fraction=action_fraction,
+            clip_obs=clip_obs,
+        )
+        gym.Wrapper.__init__(self, inner)
+        self._given = env
+        self.terminal_as_potential = terminal_as_potential
+        self.gamma = gamma
+        self.reward_scale = reward_scale
+        self.action_fraction = action_fraction
+        self.clip_obs = clip_obs
+
+    @property
+    def spec(self):
+        """The given env's spec with this wrapper added (not the parts it is made of), so that
+        ``gym.make(env.spec)`` makes it again."""
+        if self._cached_spec is None and self._given.spec is not None:
+            spec = copy.deepcopy(self._given.spec)
+            spec.additional_wrappers += (self.wrapper_spec(**self._saved_kwargs),)
+            self._cached_spec = spec
+        return self._cached_spec
