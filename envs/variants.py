@@ -17,6 +17,7 @@ times on the point mass and the arm.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -219,6 +220,22 @@ class ForcePulse:
                 f"{name}: a movement of {duration} s is too short for the perturbation pulse "
                 f"(it may end at {end:.3f} s); shorten perturbation_window or the pulse"
             )
+
+    def schedule(
+        self, onset_step: int, steps: int, control_step: float, physics_step: float
+    ) -> dict[int, list[float]]:
+        """Control step -> the force (N) at its physics-step boundaries (``physics_step`` s
+        apart, one more than the physics steps of a control step), from ``onset_step`` until
+        the pulse has ended (at most ``steps``)."""
+        onset = onset_step * control_step
+        h = physics_step
+        substeps = round(control_step / physics_step)
+        schedule = {}
+        last = math.ceil((onset + self.duration) / control_step - 1e-9)
+        for k in range(onset_step, min(last, steps) + 1):
+            start = k * control_step
+            schedule[k] = [self.force_at(start + i * h - onset) for i in range(substeps + 1)]
+        return schedule
 
     def onset_steps(self, draws: Draws, steps) -> np.ndarray:
         """The control step at which the pulse starts in each of B episodes, (B,) int."""
