@@ -31,8 +31,8 @@ VARIANT_SWITCHES = tuple(variant.switch for variant in VARIANTS)
 
 #: The suite's families: family -> the configuration class of its environments.
 FAMILY_CONFIGS = {
-    "point": "envs.point_reach:PointReachConfig",
-    "arm": "envs.arm_reach:ArmReachConfig",
+    "point": "envs.point_config:PointReachConfig",
+    "arm": "envs.arm_config:ArmReachConfig",
 }
 _POINT = "envs.point_reach:PointReachEnv"
 _POINT_VECTOR = "envs.point_reach_vector:PointReachVectorEnv"
