@@ -100,14 +100,18 @@ def _metrics_values(arguments, scatter: tuple[np.ndarray, int] | None) -> dict[s
 
 
 def point_metrics(
-    config: PointReachConfig, arguments, scatter: tuple[np.ndarray, int] | None = None
+    config: PointReachConfig,
+    arguments,
+    scatter: tuple[np.ndarray, int] | None = None,
+    keys: tuple[str, ...] | None = None,
 ) -> EpisodeMetrics:
     """``info["metrics"]`` of :func:`episode_metrics`'s ``arguments`` (or a function of none
     that returns them): of Python floats for one episode (``scatter=None``), or of arrays of
     length ``scatter[1]`` holding the episodes at positions ``scatter[0]`` (zeros elsewhere),
     each with its mask ``_<key>``, in a vector environment.
     """
-    keys = episode_metric_keys(config)
+    if keys is None:  # the env's cached keys save their computation at every episode's end
+        keys = episode_metric_keys(config)
     if scatter is not None:
         keys = tuple(name for key in keys for name in (key, f"_{key}"))
     return EpisodeMetrics(keys, partial(_metrics_values, arguments, scatter))

@@ -210,6 +210,7 @@ class PointReachEnv(HorizonSpec, gym.Env):
         self._dim, self._order, self._h = dim, self.config.cost_order, self.config.control_step
         phi, gamma = self._batch.phi, self._batch.gamma
         self._c2, self._c3 = self._h**2 / 2, self._h**3 / 6
+        self._advance = self._advance_jerk if self._order == 3 else self._advance_chain
         # Row r of the exact update: z_r += sum_j phi[r, j] z_j (j > r) + gamma[r] u.
         self._update = [
             ([(j, float(phi[r, j])) for j in range(r + 1, self._order)], float(gamma[r]))
@@ -223,6 +224,7 @@ class PointReachEnv(HorizonSpec, gym.Env):
         self._term_names = self._batch.term_names
         self._cost_key = f"{self._batch.cost_name}_cost"
         self._trajectory_rows = self.config.max_steps + 1
+        self._metric_keys = episode_metric_keys(self.config)
         fps = 1.0 / self._h
         self.metadata = {**self.metadata, "render_fps": round(fps) if _whole(fps) else fps}
         self._canvas: point_render.Canvas | None = None
@@ -328,18 +330,19 @@ class PointReachEnv(HorizonSpec, gym.Env):
             jerk.append(value * scale)
         return jerk, clipped
 
-    def _advance(self, jerk: list[float]) -> list[tuple]:
+    def _advance_jerk(self, jerk: list[float]) -> list[tuple]:
         """The state after one step of input ``jerk``: the exact zero-order-hold update.
 
-        The state is one tuple (x, x', ..., x^(n-1)) per coordinate.
+        The state is one tuple (x, x', ..., x^(n-1)) per coordinate; this is order 3.
         """
-        h = self._h
-        if self._order == 3:
-            c2, c3 = self._c2, self._c3
-            return [
-                (x + h * v + c2 * a + c3 * u, v + h * a + c2 * u, a + h * u)
-                for (x, v, a), u in zip(self._z, jerk)
-            ]
+        h, c2, c3 = self._h, self._c2, self._c3
+        return [
+            (x + h * v + c2 * a + c3 * u, v + h * a + c2 * u, a + h * u)
+            for (x, v, a), u in zip(self._z, jerk)
+        ]
+
+    def _advance_chain(self, jerk: list[float]) -> list[tuple]:
+        """:meth:`_advance_jerk` of any order: the rows of the exact update."""
         return [
             tuple(
                 sum(c * zd[j] for j, c in couplings) + zd[r] + g * u
@@ -356,7 +359,7 @@ class PointReachEnv(HorizonSpec, gym.Env):
         arguments = partial(
             single_episode_arguments, self.config, trajectory, target, self._summary()
         )
-        info["metrics"] = point_metrics(self.config, arguments)
+        info["metrics"] = point_metrics(self.config, arguments, keys=self._metric_keys)
 
     def _summary(self) -> tuple:
         """What the episode's metrics need besides the trajectory and target (a snapshot)."""

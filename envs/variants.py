@@ -62,9 +62,10 @@ class Draws:
     __slots__ = ("values",)
 
     def __init__(self, values: np.ndarray):
-        values = np.asarray(values, dtype=np.float64)
+        if type(values) is not np.ndarray or values.dtype != np.float64:
+            values = np.asarray(values, dtype=np.float64)
         self.values = values[None, :] if values.ndim == 1 else values
-        if self.values.shape[1] != DRAWS_PER_EPISODE:
+        if self.values.shape[-1] != DRAWS_PER_EPISODE:
             raise ValueError(
                 f"draws must have {DRAWS_PER_EPISODE} columns, got {self.values.shape[1]}"
             )
