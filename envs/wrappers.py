@@ -20,8 +20,8 @@ env's return).
 - :class:`ScaleReward`: a constant factor on the reward.
 - :class:`ActionFraction`: the policy's action box [-1, 1] maps to a fraction of the env's.
 - :class:`ClipObservation`: observations clipped to [-bound, bound] (and the space with them).
-- :class:`GenericLearnerWrapper`: the four in one, with the settings docs/generic_learners.md
-  measured.
+- :class:`GenericLearnerWrapper`: the four in one; its defaults are what
+  docs/generic_learners.md measured to help (the reward divided by the terminal weight).
 
 Importing this module imports neither torch nor MuJoCo.
 """
@@ -141,6 +141,12 @@ class TerminalPotential(gym.Wrapper, gym.utils.RecordConstructorArgs):
     env's plus terminal_weight. The optimal policy of the discounted return is that of the
     env's reward without the shaping (Ng, Harada & Russell 1999): pass the learner's discount
     as ``gamma``.
+
+    It leaves the expected cost of exploration noise as it is (every return moves by the same
+    constant), and it is a poor guess of the value: Phi falls to about -35 terminal weights
+    where a good reach is fastest, so its steps' rewards swing by thousands along a good reach
+    (per-step standard deviation 2900 for the ``optimal`` agent on the point mass, against
+    0.03 without it), which slowed PPO in every setting docs/generic_learners.md measured.
 
     The scoring step is the one whose time to go falls below half a control step (the
     episode's end on the point mass, t = D on the arm) or an arm's unstable step. A
@@ -272,39 +278,57 @@ class GenericLearnerWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     ``gamma``), :class:`ScaleReward` (``reward_scale``), :class:`ActionFraction`
     (``action_fraction``) and :class:`ClipObservation` (``clip_obs``); each is left out at its
     neutral value (False, 1, 1, None). ``info["metrics"]`` and ``info["trajectory"]`` are the
-    env's, as is every reward term in ``info``.
+    env's, as is every reward term in ``info``. The defaults are what docs/generic_learners.md
+    measured to help or not to hurt: the reward divided by the terminal weight, nothing else;
+    ``action_fraction=0.5`` helps PPO with SB3's defaults on the point mass.
 
     Args:
         env: a point-mass or arm environment of the suite (``gym.make("MinJerk/...")``).
         terminal_as_potential: pay the terminal term as a potential difference along the
-            episode; the return changes by the constant terminal_weight (at ``gamma = 1``).
+            episode; every return changes by the constant terminal_weight (at ``gamma = 1``).
+            Off by default: it slowed PPO down in every setting measured.
         gamma: the learner's discount, in (0, 1]: the potentials' discount, so that the
-            discounted return changes by a constant too.
-        reward_scale: a constant factor (> 0) on the reward, after the shaping.
+            discounted return changes by a constant too (used with ``terminal_as_potential``).
+        reward_scale: a constant factor (> 0) on the reward, after the shaping; None (the
+            default): 1 / terminal_weight (1 if the weight is 0), which puts the return of an
+            episode that does not move at about -1 and of an optimal one at about -1e-3.
         action_fraction: in (0, 1]: the policy's [-1, 1] maps onto this fraction of the env's
             action box. It shrinks the feasible set: keep it above the peak of the optimal
-            command (point mass 0.47, arm 0.094; docs/generic_learners.md).
+            command (0.47 on the point mass's nominal tasks, 0.62 under pushes, 0.094 on the
+            arm; docs/generic_learners.md).
         clip_obs: None, or a bound (> 0) to which observations are clipped.
 
-    Wrap it in ``gym.make(..., )`` chains, ``gym.make_vec(..., wrappers=[...])`` or SB3's
+    Wrap an env in it directly, through ``gym.make_vec(..., wrappers=[...])`` or SB3's
     ``make_vec_env(..., wrapper_class=GenericLearnerWrapper, wrapper_kwargs={...})``; it
-    pickles with the env.
+    pickles with the env, and ``gym.make(env.spec)`` makes it again.
     """
 
     def __init__(
         self,
         env: gym.Env,
-        terminal_as_potential: bool = True,
+        terminal_as_potential: bool = False,
         gamma: float = 1.0,
-        reward_scale: float = 1.0,
+        reward_scale: float | None = None,
         action_fraction: float = 1.0,
         clip_obs: float | None = None,
     ):
+        gym.utils.RecordConstructorArgs.__init__(
+            self,
+            terminal_as_potential=terminal_as_potential,
+            gamma=gamma,
+            reward_scale=reward_scale,
+            action_fraction=action_fraction,
+            clip_obs=clip_obs,
+        )
         if not isinstance(terminal_as_potential, bool):
             raise ValueError(
                 f"terminal_as_potential must be True or False, got {terminal_as_potential!r}"
             )
         gamma = _fraction("gamma", gamma)
+        if reward_scale is None:
+            _layout(env)  # a suite env, whose weights are known
+            weight = env.unwrapped.config.weights.terminal_weight
+            reward_scale = 1.0 / weight if weight > 0 else 1.0
         reward_scale = checks.positive("reward_scale", reward_scale)
         action_fraction = _fraction("action_fraction", action_fraction)
         if clip_obs is not None:
@@ -318,14 +342,6 @@ class GenericLearnerWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             inner = ActionFraction(inner, action_fraction)
         if clip_obs is not None:
             inner = ClipObservation(inner, clip_obs)
-        gym.utils.RecordConstructorArgs.__init__(
-            self,
-            terminal_as_potential=terminal_as_potential,
-            gamma=gamma,
-            reward_scale=reward_scale,
-            action_fraction=action_fraction,
-            clip_obs=clip_obs,
-        )
         gym.Wrapper.__init__(self, inner)
         self._given = env
         self.terminal_as_potential = terminal_as_potential

@@ -43,7 +43,12 @@ TASKS = (
 )
 #: Every option away from its neutral value (clip_obs wide enough to leave every observation
 #: of these episodes as it is).
-ALL_ON = {"reward_scale": 1e-3, "action_fraction": 0.5, "clip_obs": 1e6}
+ALL_ON = {
+    "terminal_as_potential": True,
+    "reward_scale": 1e-3,
+    "action_fraction": 0.5,
+    "clip_obs": 1e6,
+}
 
 
 def episode(env, actions, seed: int, options=None):
@@ -137,11 +142,26 @@ def test_every_return_shifts_by_the_terminal_weight_at_gamma_one(env_id, scale):
         plain, _, _ = episode(env, actions, seed)
         terminal_weight, _ = weights(env)
         shaped, _, _ = episode(
-            GenericLearnerWrapper(gym.make(env_id), reward_scale=scale), actions, seed
+            GenericLearnerWrapper(gym.make(env_id), True, reward_scale=scale), actions, seed
         )
         expected = scale * (plain.sum() + terminal_weight)
         size = scale * max(abs(plain.sum()), terminal_weight)
         assert abs(shaped.sum() - expected) <= 1e-9 * size, (env_id, seed)
+
+
+@pytest.mark.parametrize("env_id", [POINT_1D, ARM])
+def test_by_default_the_reward_is_divided_by_the_terminal_weight_and_nothing_else(env_id):
+    env = GenericLearnerWrapper(gym.make(env_id))
+    terminal_weight, _ = weights(env)
+    assert (env.terminal_as_potential, env.reward_scale) == (False, 1.0 / terminal_weight)
+    assert (env.action_fraction, env.clip_obs) == (1.0, None)
+    for seed, actions in enumerate(action_sequences(env_id).values()):
+        plain, plain_obs, _ = episode(gym.make(env_id), actions, seed)
+        scaled, obs, _ = episode(env, actions, seed)
+        np.testing.assert_array_equal(scaled, plain * (1.0 / terminal_weight))
+        np.testing.assert_array_equal(obs, plain_obs)
+    unweighted = GenericLearnerWrapper(gym.make(POINT_1D, terminal_weight=0.0))
+    assert unweighted.reward_scale == 1.0
 
 
 @pytest.mark.parametrize("env_id", [POINT_1D, "MinJerk/PointReach2D-v0", ARM])
@@ -159,7 +179,7 @@ def test_discounted_returns_shift_by_a_constant_too(env_id, gamma):
             unshaped.append(info["reward_jerk"] + info["reward_terminal"])
             if terminated or truncated:
                 break
-        wrapped = GenericLearnerWrapper(gym.make(env_id), gamma=gamma)
+        wrapped = GenericLearnerWrapper(gym.make(env_id), True, gamma, reward_scale=1.0)
         shaped, _, _ = episode(wrapped, actions, seed)
         discount = gamma ** np.arange(len(shaped))
         expected = discount @ np.array(unshaped) + terminal_weight + progress_weight
@@ -251,7 +271,7 @@ def test_gym_make_of_its_spec_makes_it_again():
 
 
 def test_gym_make_vec_sync_runs_wrapped_copies():
-    wrapper = partial(GenericLearnerWrapper, reward_scale=1e-3)
+    wrapper = partial(GenericLearnerWrapper, terminal_as_potential=True, reward_scale=1e-3)
     vec = gym.make_vec(POINT_1D, num_envs=3, vectorization_mode="sync", wrappers=[wrapper])
     vec.reset(seed=10)
     total = np.zeros(3)
@@ -277,7 +297,11 @@ def test_sb3_make_vec_env_takes_it_as_wrapper_class(env_id):
         seed=5,
         env_kwargs={"render_mode": None},
         wrapper_class=GenericLearnerWrapper,
-        wrapper_kwargs={"reward_scale": 1e-3, "action_fraction": 0.5},
+        wrapper_kwargs={
+            "terminal_as_potential": True,
+            "reward_scale": 1e-3,
+            "action_fraction": 0.5,
+        },
     )
     venv.reset()
     total = np.zeros(2)
