@@ -21,6 +21,7 @@ from envs.analytic import (
 )
 from envs.registration import ARM_ENV_IDS, ENV_IDS, POINT_ENV_IDS, register_suite
 from envs.tasks import TASKS, TaskSpec, register_task, task_spec
+from envs.wrappers import GenericLearnerWrapper as GenericLearnerWrapper
 
 _check_install()
 register_suite()
