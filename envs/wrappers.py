@@ -291,7 +291,7 @@ class GenericLearnerWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             discounted return changes by a constant too (used with ``terminal_as_potential``).
         reward_scale: a constant factor (> 0) on the reward, after the shaping; None (the
             default): 1 / terminal_weight (1 if the weight is 0), which puts the return of an
-            episode that does not move at about -1 and of an optimal one at about -1e-3.
+            episode that does not move at about -1 and of an optimal one at about -1e-6.
         action_fraction: in (0, 1]: the policy's [-1, 1] maps onto this fraction of the env's
             action box. It shrinks the feasible set: keep it above the peak of the optimal
             command (0.47 on the point mass's nominal tasks, 0.62 under pushes, 0.094 on the
