@@ -15,8 +15,9 @@ env's return).
   state error that the terminal term scores at the end (position, velocity, acceleration in
   units of A and D), and the reward becomes
   ``reward - reward_terminal + gamma * Phi(s') - Phi(s)`` with Phi at the scoring step equal to
-  ``reward_terminal / gamma``. Every return (discounted by ``gamma``) changes by the constant
-  -Phi(s_0) = terminal_weight, the start being at rest one amplitude from the target.
+  ``reward_terminal / gamma``. At ``gamma = 1`` every return changes by the constant
+  -Phi(s_0) = terminal_weight, the start being at rest one amplitude from the target; below 1
+  the discounted return changes by a constant too (see the class).
 - :class:`ScaleReward`: a constant factor on the reward.
 - :class:`ActionFraction`: the policy's action box [-1, 1] maps to a fraction of the env's.
 - :class:`ClipObservation`: observations clipped to [-bound, bound] (and the space with them).
@@ -152,9 +153,9 @@ class TerminalPotential(gym.Wrapper, gym.utils.RecordConstructorArgs):
     episode's end on the point mass, t = D on the arm) or an arm's unstable step. A
     ``TimeLimit`` that cuts an episode before it pays no terminal term, and the shaped return
     then ends at Phi of the last state. The point mass's errors are read in float64 from its
-    exact state; the arm's from MuJoCo's hand sensors, the
-    target (the mocap body) and reset's A and D (all float64). The shaping of the step is in
-    ``info["reward_potential"]``; every other ``info`` entry is the env's.
+    exact state; the arm's from MuJoCo's hand sensors, the target (the mocap body) and reset's
+    A and D (all float64). The shaping of the step is in ``info["reward_potential"]``; every
+    other ``info`` entry is the env's.
     """
 
     def __init__(self, env: gym.Env, gamma: float = 1.0):

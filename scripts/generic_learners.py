@@ -46,7 +46,9 @@ from envs.wrappers import GenericLearnerWrapper  # noqa: E402
 
 #: The held-out episodes of trained policies (docs/tasks.md#evaluation-files).
 HELD_OUT_SEED = 1_000_000
-#: The wrapper's settings that docs/generic_learners.md recommends (the "on" runs).
+#: The wrapper's settings of the "on" runs (docs/generic_learners.md#results): the action
+#: fraction that helps SB3's defaults; the reward scale stays 1, as a reward normaliser
+#: (``--norm-reward``, the default) rescales the reward anyway.
 WRAPPER_DEFAULTS = {
     "terminal_as_potential": False,
     "reward_scale": 1.0,
