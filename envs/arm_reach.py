@@ -513,6 +513,18 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             options.disableflags &= ~self._constraint_bit
         self._constraints_on = not clear
 
+    def terminal_errors(self) -> np.ndarray:
+        """The scaled hand errors that the terminal term scores, now, in float64: position
+        minus target over A, velocity times D / A, acceleration times D^2 / A (the
+        observation's ``OBS_HAND_*`` entries before their float32 cast)."""
+        ax, ay, _, px, py, _, vx, vy = self._sensors.tolist()[:8]
+        tx, ty = self._target
+        inv_a = self._inv_amplitude
+        vs = self._duration * inv_a
+        acs = self._duration * vs
+        errors = [(px - tx) * inv_a, (py - ty) * inv_a, vx * vs, vy * vs, ax * acs, ay * acs]
+        return np.array(errors)
+
     def _observe(self, k: int) -> tuple[list[float], tuple[float, ...]]:
         """Read the simulated state after ``k`` control steps (by ``reset`` and ``step``).
 

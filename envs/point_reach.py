@@ -236,6 +236,20 @@ class PointReachEnv(HorizonSpec, gym.Env):
         current episode and its ``event_steps``, for variants of a subclass."""
         return self._batch
 
+    def terminal_errors(self) -> np.ndarray:
+        """The scaled state errors that the terminal term scores, now, in float64.
+
+        (x^(k) - target^(k)) D^k / A for k = 0..n-1, position block first: the observation's
+        first ``n * dim`` entries before their float32 cast.
+        """
+        scales = self._scales
+        s0 = scales[0]
+        errors = [(zd[0] - td) * s0 for zd, td in zip(self._z, self._target)]
+        for r in range(1, len(scales)):
+            sr = scales[r]
+            errors += [zd[r] * sr for zd in self._z]
+        return np.array(errors, dtype=np.float64)
+
     @property
     def elapsed_steps(self) -> int:
         """Control steps taken in the current episode."""

@@ -76,49 +76,20 @@ def _layout(env: gym.Env) -> _Layout:
     config = getattr(base, "config", None)
     family = family_of(config)
     if family == "point":
-        return _Layout(config.dim, config.cost_order * config.dim, _point_errors)
+        return _Layout(config.dim, config.cost_order * config.dim, _terminal_errors)
     if family == "arm":
         from envs.arm_reach import OBS_TIME_TO_GO  # the env exists: MuJoCo is loaded already
 
-        return _Layout(2, OBS_TIME_TO_GO, _arm_errors)
+        return _Layout(2, OBS_TIME_TO_GO, _terminal_errors)
     raise ValueError(
         "env must be a point-mass or arm environment of the suite (its unwrapped env's config "
         f"a PointReachConfig or ArmReachConfig), got {base!r}"
     )
 
 
-def _point_errors(base: Any, info: dict[str, Any]) -> np.ndarray:
-    """The point mass's scaled state errors in float64, from its exact state.
-
-    The same numbers in the same order (position block, velocity block, ...) as the
-    observation's first ``n * dim`` entries before their float32 cast.
-    """
-    scales = base._scales
-    s0 = scales[0]
-    errors = [(zd[0] - td) * s0 for zd, td in zip(base._z, base._target)]
-    for r in range(1, len(scales)):
-        sr = scales[r]
-        errors += [zd[r] * sr for zd in base._z]
-    return np.array(errors, dtype=np.float64)
-
-
-#: The arm's hand sensors (MuJoCo names) of position, velocity and acceleration.
-_ARM_HAND_SENSORS = ("hand_framepos", "hand_framelinvel", "hand_framelinacc")
-
-
-def _arm_errors(base: Any, info: dict[str, Any]) -> np.ndarray:
-    """The arm's scaled hand errors in float64, from MuJoCo's sensors, the target (the mocap
-    body the env moves) and the episode's A and D (``reset``'s info)."""
-    data = base.data
-    amplitude, duration = info["amplitude"], info["duration"]
-    position, velocity, acceleration = (data.sensor(name).data[:2] for name in _ARM_HAND_SENSORS)
-    return np.concatenate(
-        [
-            (position - data.mocap_pos[0, :2]) / amplitude,
-            velocity * (duration / amplitude),
-            acceleration * (duration**2 / amplitude),
-        ]
-    )
+def _terminal_errors(base: Any, info: dict[str, Any]) -> np.ndarray:
+    """The env's scaled state errors in float64 (``terminal_errors()`` of both families)."""
+    return base.terminal_errors()
 
 
 class TerminalPotential(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -152,10 +123,9 @@ class TerminalPotential(gym.Wrapper, gym.utils.RecordConstructorArgs):
     The scoring step is the one whose time to go falls below half a control step (the
     episode's end on the point mass, t = D on the arm) or an arm's unstable step. A
     ``TimeLimit`` that cuts an episode before it pays no terminal term, and the shaped return
-    then ends at Phi of the last state. The point mass's errors are read in float64 from its
-    exact state; the arm's from MuJoCo's hand sensors, the target (the mocap body) and reset's
-    A and D (all float64). The shaping of the step is in ``info["reward_potential"]``; every
-    other ``info`` entry is the env's.
+    then ends at Phi of the last state. The errors are the env's ``terminal_errors()``, float64
+    (the point mass's exact state; the arm's hand sensors and current target). The shaping
+    of the step is in ``info["reward_potential"]``; every other ``info`` entry is the env's.
     """
 
     def __init__(self, env: gym.Env, gamma: float = 1.0):
