@@ -29,7 +29,7 @@ from envs.reaching import (
     cost_normaliser,
 )
 from envs.task_config import KeywordConfig, fixed
-from envs.variants import Draws, ForcePulse, TargetJump, variant_metric_keys
+from envs.variants import Draws, ForcePulse, TargetJump, variant_metric_keys, variant_metrics
 
 #: Control step (s): the action is held over it.
 CONTROL_STEP = 0.01
@@ -449,10 +449,7 @@ def arm_metrics(
     of each variant's event (``event_steps[switch]``) for the variants' metrics."""
     cost, returns, clipped, unstable = totals
     extra = {"clipped_actions": float(clipped), "unstable": float(unstable)}
-    for default in config.VARIANTS:
-        variant = getattr(config, default.switch)
-        if variant:
-            extra.update(variant.metrics(event_steps[default.switch], config.control_step))
+    extra.update(variant_metrics(config, event_steps, config.control_step))
     extra = {key: float(value) for key, value in extra.items()}
     return EpisodeMetrics(
         episode_metric_keys(config),

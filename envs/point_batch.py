@@ -30,7 +30,7 @@ from envs.reaching import (
     terminal_scale,
     unit_directions,
 )
-from envs.variants import Draws, variant_metric_keys
+from envs.variants import Draws, variant_metric_keys, variant_metrics
 
 
 def episode_metrics(
@@ -66,10 +66,7 @@ def episode_metrics(
         returns=returns,
     )
     result["clipped_actions"] = np.asarray(clipped, dtype=np.float64)
-    for default in config.VARIANTS:
-        variant = getattr(config, default.switch)
-        if variant:
-            result.update(variant.metrics(event_steps[default.switch], h))
+    result.update(variant_metrics(config, event_steps, h))
     return result
 
 

@@ -12,10 +12,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, ClassVar
 
-import numpy as np
-
 from envs.reaching import RewardWeights
-from envs.variants import variant_from_kwargs, variant_parameters
+from envs.variants import as_tuple, variant_from_kwargs, variant_parameters
 
 __all__ = ["RENDER_ARGUMENTS", "KeywordConfig", "fixed"]
 
@@ -90,10 +88,7 @@ class KeywordConfig:
                 switch = bool(kwargs.get(f.name, False))
                 values[f.name] = variant_from_kwargs(variants[f.name], switch, kwargs)
             elif f.name in kwargs:
-                value = kwargs[f.name]
-                if isinstance(f.default, tuple) and isinstance(value, (list, np.ndarray)):
-                    value = tuple(value)
-                values[f.name] = value
+                values[f.name] = as_tuple(f.default, kwargs[f.name])
         return cls(**values)
 
     def check_variants(self) -> None:

@@ -32,7 +32,9 @@ __all__ = [
     "ForcePulse",
     "TargetJump",
     "variant_from_kwargs",
+    "as_tuple",
     "variant_metric_keys",
+    "variant_metrics",
     "variant_parameters",
 ]
 
@@ -274,12 +276,27 @@ def variant_from_kwargs(defaults: Any, switch: Any, kwargs: dict[str, Any]) -> A
     values = {}
     for f in dataclasses.fields(defaults):
         default = getattr(defaults, f.name)
-        value = kwargs.get(defaults.prefix + f.name, default)
-        if isinstance(default, tuple) and isinstance(value, (list, np.ndarray)):
-            value = tuple(value)
-        values[f.name] = value
+        values[f.name] = as_tuple(default, kwargs.get(defaults.prefix + f.name, default))
     variant = dataclasses.replace(defaults, **values)
     return variant if switch else None
+
+
+def variant_metrics(config: Any, event_steps: dict[str, Any], control_step: float) -> dict:
+    """The metrics of the variants that ``config`` has, from each one's event step(s)
+    (``event_steps[switch]``), in the order of ``config.VARIANTS``."""
+    out: dict[str, Any] = {}
+    for default in config.VARIANTS:
+        variant = getattr(config, default.switch)
+        if variant:
+            out.update(variant.metrics(event_steps[default.switch], control_step))
+    return out
+
+
+def as_tuple(default: Any, value: Any) -> Any:
+    """``value`` as a tuple where the ``default`` is one and it came as a list or an array."""
+    if isinstance(default, tuple) and isinstance(value, (list, np.ndarray)):
+        return tuple(value)
+    return value
 
 
 def variant_metric_keys(config: Any) -> tuple[str, ...]:
