@@ -26,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from agents.generic import GENERIC_ALGOS, shipped_folder
 from agents.io import atomic_write, atomic_write_json
 
 LAUNCHERS = ("local", "submitit")
@@ -87,6 +88,15 @@ def reference_model(env_id: str, root: Path | None = None) -> Path | None:
     base = Path(root) if root is not None else MODELS_DIR
     folder = base / env_id.split("/")[-1]
     return folder if (folder / "model.zip").exists() else None
+
+
+def policy_folder(agent: str, env_id: str) -> Path | None:
+    """The shipped policy folder a job of ``agent`` on ``env_id`` evaluates: ``ppo``'s
+    reference policy, a generic agent's zoo run (``agents.generic.shipped_folder``); None
+    where none is shipped (the job is not planned)."""
+    if agent in GENERIC_ALGOS:
+        return shipped_folder(agent, env_id)
+    return reference_model(env_id)
 
 
 #: The files of a run folder that decide a policy's actions.
@@ -174,7 +184,8 @@ def plan_jobs(
     agent_names: Sequence[str] | None = None,
     gym_packages: Sequence[str] = (),
 ) -> list[Job]:
-    """Every agent that applies to every task (``ppo`` where a reference policy exists)."""
+    """Every agent that applies to every task (``ppo`` where a reference policy exists,
+    ``generic_ppo`` and ``sac`` where their zoo run is shipped)."""
     from agents.registry import agents_for
 
     import_packages(gym_packages)
@@ -189,8 +200,8 @@ def plan_jobs(
             if agent_names is not None and name not in agent_names:
                 continue
             model = digest = None
-            if name == "ppo":
-                folder = reference_model(env_id)
+            if name == "ppo" or name in GENERIC_ALGOS:
+                folder = policy_folder(name, env_id)
                 if folder is None:
                     continue
                 model, digest = str(folder), model_digest(folder)

@@ -156,6 +156,21 @@ def _build_ppo(config: Any, env: Any, **options: Any) -> Agent:
     return PPOAgent.load(options.pop("model", None), env_id=env_id, **options)
 
 
+def generic_agent(name: str, colour: str, description: str) -> AgentSpec:
+    """A generic algorithm (``agents.generic``): it applies to the tasks with a shipped run
+    (``models/<name>/<task>/``) and takes ``model=DIR``."""
+    from agents.generic import build_generic, shipped_folder
+
+    return AgentSpec(
+        name,
+        lambda task, config: shipped_folder(name, task.id) is not None,
+        build_generic(name),
+        colour,
+        description,
+        takes_options=True,
+    )
+
+
 _POINT = "agents.point_baselines:"
 _ARM = "agents.arm_baselines:"
 
@@ -191,6 +206,16 @@ _BUILTIN = (
         "tab:green",
         "a PPO policy (--model DIR; default: the task's reference policy)",
         takes_options=True,
+    ),
+    generic_agent(
+        "generic_ppo",
+        "tab:olive",
+        "SB3's PPO MlpPolicy trained by rl-zoo3 (hyperparams/generic_ppo.yml), where shipped",
+    ),
+    generic_agent(
+        "sac",
+        "tab:cyan",
+        "SB3's SAC MlpPolicy trained by rl-zoo3 (hyperparams/sac.yml), where shipped",
     ),
     AgentSpec(
         "zero",
@@ -251,7 +276,9 @@ def agents_for(env: Any) -> tuple[str, ...]:
 def make(name: str, env: Any, **kwargs: Any) -> Agent:
     """Build agent ``name`` for ``env`` (an instance, a vector env or an id).
 
-    ``ppo`` takes ``model=DIR`` (a run folder; by default the task's shipped reference policy).
+    ``ppo`` takes ``model=DIR`` (a run folder; by default the task's shipped reference policy);
+    ``generic_ppo`` and ``sac`` take ``model=DIR`` (a zoo run folder; by default the task's
+    shipped run, ``agents.generic``).
     A name that is unknown or does not apply to the task raises ``ValueError`` listing the
     valid ones; options an agent does not take raise ``ValueError``.
     """

@@ -1,0 +1,224 @@
+"""Generic algorithms as agents: rl-baselines3-zoo runs of SB3's own policies.
+
+``generic_ppo`` is SB3's ``PPO("MlpPolicy")`` and ``sac`` SB3's ``SAC("MlpPolicy")``, each
+trained by the zoo from a file of zoo keys only (``hyperparams/generic_ppo.yml``,
+``hyperparams/sac.yml``) with nothing of the project's policies or recipes. Their shipped runs
+are ``models/<agent>/<id without namespace>/``:
+
+=====================  =====================================================================
+``model.zip``          the zoo's final model (``<Env-Id>.zip`` in the zoo's run folder)
+``vecnormalize.pkl``   its VecNormalize statistics, when the block normalised
+``config.yml``         the zoo's record of the block's hyperparameters
+``args.yml``           the zoo's record of its command line (``env``, ``algo``, ``seed``)
+``training.yml``       algo, env id, seed, steps, wall seconds and the command that trained it
+=====================  =====================================================================
+
+An agent applies to a task only where such a folder is shipped (:func:`shipped_folder`).
+``agents.make("sac", env, model=DIR)`` loads another folder of that layout, or a zoo run folder
+as the zoo writes it (``<log folder>/sac/<Env-Id>_<n>/``). The agent acts deterministically on
+raw observations and applies the saved observation statistics itself when the run normalised
+observations, as the ``ppo`` agent does (:class:`agents.ppo.PPOAgent`, whose ``predict`` it
+shares). Model files are pickles: load them only from trusted sources.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from agents.paths import MODEL_FILE, MODELS_DIR, STATS_FILE, env_name
+from agents.ppo import PPOAgent, check_model_zip, normalises_observations
+
+#: The zoo's records of a run: its hyperparameters and its command line.
+ZOO_CONFIG_FILE = "config.yml"
+ZOO_ARGS_FILE = "args.yml"
+#: The shipped run's training record (steps, wall time, command).
+TRAINING_RECORD_FILE = "training.yml"
+
+
+@dataclass(frozen=True)
+class GenericAlgo:
+    """A generic agent: its zoo algorithm name, SB3 class and hyperparameter file."""
+
+    agent: str
+    algo: str
+    sb3_class: str
+    conf_file: str
+
+
+#: The generic agents, in report order.
+GENERIC_ALGOS = {
+    spec.agent: spec
+    for spec in (
+        GenericAlgo("generic_ppo", "ppo", "PPO", "hyperparams/generic_ppo.yml"),
+        GenericAlgo("sac", "sac", "SAC", "hyperparams/sac.yml"),
+    )
+}
+
+
+def generic_algo(agent: str) -> GenericAlgo:
+    """The :class:`GenericAlgo` of agent ``agent``; ValueError naming the valid ones."""
+    if agent not in GENERIC_ALGOS:
+        raise ValueError(f"agent must be one of {sorted(GENERIC_ALGOS)}, got {agent!r}")
+    return GENERIC_ALGOS[agent]
+
+
+def shipped_folder(agent: str, env_id: str | None, root: Path | None = None) -> Path | None:
+    """``models/<agent>/<task>/`` when it holds a ``model.zip``, else None."""
+    generic_algo(agent)
+    if not env_id:
+        return None
+    folder = Path(root if root is not None else MODELS_DIR) / agent / env_name(env_id)
+    return folder if (folder / MODEL_FILE).is_file() else None
+
+
+class _ZooLoader(yaml.SafeLoader):
+    """YAML's safe loader that also reads the zoo's ``OrderedDict`` records as dicts."""
+
+
+_ZooLoader.add_constructor(
+    "tag:yaml.org,2002:python/object/apply:collections.OrderedDict",
+    lambda loader, node: dict(loader.construct_sequence(node.value[0], deep=True)),
+)
+
+
+def read_zoo_yaml(path: str | os.PathLike) -> dict[str, Any]:
+    """A zoo record (``config.yml``, ``args.yml``) as a dict; ValueError naming a bad file."""
+    path = Path(path)
+    try:
+        data = yaml.load(path.read_text(), Loader=_ZooLoader)  # noqa: S506 (safe loader)
+    except (yaml.YAMLError, IndexError, TypeError, ValueError) as error:
+        raise ValueError(f"corrupt zoo record {path}: {error}") from error
+    if not isinstance(data, dict):
+        raise ValueError(f"corrupt zoo record {path}: not a mapping")
+    return data
+
+
+@dataclass(frozen=True)
+class ZooRun:
+    """The files of one zoo run: model, statistics (or None), the two records."""
+
+    model: Path
+    stats: Path | None
+    config: Path
+    args: Path
+
+
+def zoo_run_files(folder: str | os.PathLike, env_id: str) -> ZooRun:
+    """The files of a run of ``env_id``: a shipped folder (``model.zip`` beside the records)
+    or a zoo run folder (``<Env-Id>.zip`` beside ``<Env-Id>/``). FileNotFoundError naming
+    what is missing."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"model folder {folder} does not exist")
+    zoo_name = env_id.replace("/", "-")
+    if (folder / MODEL_FILE).is_file():
+        model, records = folder / MODEL_FILE, folder
+    elif (folder / f"{zoo_name}.zip").is_file():
+        model, records = folder / f"{zoo_name}.zip", folder / zoo_name
+    else:
+        raise FileNotFoundError(
+            f"model folder {folder} has neither {MODEL_FILE} nor the zoo's {zoo_name}.zip"
+        )
+    for name in (ZOO_CONFIG_FILE, ZOO_ARGS_FILE):
+        if not (records / name).is_file():
+            raise FileNotFoundError(f"model folder {folder} has no {records / name}")
+    stats = records / STATS_FILE
+    return ZooRun(
+        model,
+        stats if stats.is_file() else None,
+        records / ZOO_CONFIG_FILE,
+        records / ZOO_ARGS_FILE,
+    )
+
+
+def check_zoo_run(folder: str | os.PathLike, agent: str, env_id: str) -> tuple[ZooRun, dict]:
+    """The run's files and hyperparameters, checked before anything is unpickled: the records
+    name ``env_id`` and the agent's algorithm, the archive is complete, and the statistics
+    are there when the run normalised observations. FileNotFoundError / ValueError naming the
+    file."""
+    spec = generic_algo(agent)
+    run = zoo_run_files(folder, env_id)
+    args = read_zoo_yaml(run.args)
+    if args.get("env") != env_id:
+        raise ValueError(f"{run.args}: the run trained on {args.get('env')!r}, not {env_id!r}")
+    if args.get("algo") != spec.algo:
+        raise ValueError(f"{run.args}: the run is algo {args.get('algo')!r}, not {spec.algo!r}")
+    hyperparams = read_zoo_yaml(run.config)
+    check_model_zip(run.model)
+    if normalises_observations(hyperparams) and run.stats is None:
+        raise FileNotFoundError(
+            f"model folder {folder} has no {STATS_FILE}, but its run normalised observations"
+        )
+    return run, hyperparams
+
+
+def _load_stats(path: Path, shape: tuple[int, ...]) -> Any:
+    """The VecNormalize of ``path`` in evaluation mode; ValueError naming a corrupt file."""
+    try:
+        with open(path, "rb") as handle:
+            normalizer = pickle.load(handle)
+        normalizer.training = False
+        if getattr(normalizer, "norm_obs", False) and normalizer.obs_rms.mean.shape != shape:
+            raise ValueError(f"its observation moments do not have the policy's shape {shape}")
+    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, TypeError) as error:
+        raise ValueError(f"corrupt VecNormalize statistics {path}: {error}") from error
+    return normalizer
+
+
+class GenericAgent(PPOAgent):
+    """A zoo-trained SB3 policy (PPO or SAC) with SB3's ``predict`` on raw observations."""
+
+    name = "generic"
+
+    @classmethod
+    def load_generic(
+        cls,
+        agent: str,
+        env_id: str | None,
+        model: str | os.PathLike | None = None,
+        device: str = "cpu",
+    ) -> GenericAgent:
+        """Load ``model`` (default: the shipped folder of ``env_id``) for agent ``agent``."""
+        spec = generic_algo(agent)
+        if not env_id:
+            raise ValueError(f"agent {agent!r} needs a task with a registered id")
+        folder = Path(model) if model is not None else shipped_folder(agent, env_id)
+        if folder is None:
+            raise FileNotFoundError(f"no shipped {agent} run for {env_id!r}")
+        run, _ = check_zoo_run(folder, agent, env_id)
+        import stable_baselines3
+        import torch
+
+        torch.set_num_threads(1)
+        try:
+            sb3 = getattr(stable_baselines3, spec.sb3_class).load(run.model, device=device)
+        except (zipfile.BadZipFile, ValueError, KeyError, EOFError, RuntimeError) as error:
+            raise ValueError(f"corrupt {spec.sb3_class} model {run.model}: {error}") from error
+        shape = tuple(sb3.observation_space.shape)
+        normalizer = _load_stats(run.stats, shape) if run.stats is not None else None
+        loaded = cls(sb3, normalizer, env_id, {}, folder)
+        loaded.name = agent
+        return loaded
+
+
+def build_generic(agent: str):
+    """The registry's builder of agent ``agent``: ``(config, env, model=None, device="cpu")``."""
+    generic_algo(agent)
+
+    def build(config: Any, env: Any, **options: Any) -> GenericAgent:
+        unknown = set(options) - {"model", "device"}
+        if unknown:
+            raise ValueError(
+                f"agent {agent!r} takes model=DIR and device=..., got {sorted(unknown)}"
+            )
+        env_id = env if isinstance(env, str) else getattr(getattr(env, "spec", None), "id", None)
+        return GenericAgent.load_generic(agent, env_id, **options)
+
+    return build
