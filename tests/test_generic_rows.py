@@ -1,0 +1,155 @@
+"""The generic agents (``generic_ppo``, ``sac``): each shipped zoo run loads, acts
+deterministically with the task's action shape, reaches what it was measured to reach on fixed
+episodes, and the benchmark plans it on the tasks with a shipped run and nowhere else."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+import agents
+import envs
+from agents.benchmark import plan_jobs
+from agents.evaluation import evaluate
+from agents.generic import GENERIC_ALGOS, check_zoo_run, read_zoo_yaml, shipped_folder
+
+torch.set_num_threads(1)
+
+ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = [
+    (agent, env_id)
+    for agent in GENERIC_ALGOS
+    for env_id in envs.ENV_IDS
+    if shipped_folder(agent, env_id) is not None
+]
+#: The success rate each run reaches on episodes 0-19 (seed 0), at least; runs that do not
+#: land are held only to loading and acting.
+MIN_SUCCESS = {("generic_ppo", "MinJerk/PointReach1D-v0"): 0.9}
+EPISODES = 20
+
+
+def test_the_generic_runs_are_shipped():
+    assert ("generic_ppo", "MinJerk/PointReach1D-v0") in SHIPPED
+    assert ("sac", "MinJerk/PointReach1D-v0") in SHIPPED
+
+
+@pytest.mark.parametrize(("agent", "env_id"), SHIPPED)
+def test_a_shipped_run_loads_and_acts_deterministically(agent, env_id):
+    import gymnasium as gym
+
+    folder = shipped_folder(agent, env_id)
+    record = yaml.safe_load((folder / "training.yml").read_text())
+    assert (record["env_id"], record["agent"], record["seed"]) == (env_id, agent, 0)
+    assert record["steps"] > 0 and record["wall_s"] > 0
+    policy = agents.make(agent, env_id)
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=3)
+    action, _ = policy.predict(obs)
+    assert action.shape == env.action_space.shape
+    batch, _ = policy.predict(np.stack([obs, obs]))
+    assert batch.shape == (2, *env.action_space.shape)
+    np.testing.assert_allclose(batch[0], action, rtol=1e-5, atol=1e-6)  # batched float32
+
+    def actions(seed: int) -> np.ndarray:
+        obs, _ = env.reset(seed=seed)
+        taken, done = [], False
+        while not done:
+            act, _ = policy.predict(obs, deterministic=True)
+            taken.append(act)
+            obs, _, terminated, truncated, _ = env.step(act)
+            done = terminated or truncated
+        return np.array(taken)
+
+    np.testing.assert_array_equal(actions(7), actions(7))
+
+
+@pytest.mark.parametrize(("agent", "env_id"), sorted(MIN_SUCCESS))
+def test_a_shipped_run_reaches_its_measured_success(agent, env_id):
+    policy = agents.make(agent, env_id)
+    result = evaluate(policy, env_id, EPISODES, 0, agent_name=agent)
+    success = np.mean([episode["success"] for episode in result.episodes])
+    assert success >= MIN_SUCCESS[agent, env_id]
+
+
+def test_the_benchmark_plans_generic_agents_only_where_shipped():
+    jobs = plan_jobs(list(envs.ENV_IDS), 1, 0)
+    planned = {(job.agent, job.env_id) for job in jobs if job.agent in GENERIC_ALGOS}
+    assert planned == set(SHIPPED)
+    for job in jobs:
+        if job.agent in GENERIC_ALGOS:
+            assert job.model == str(shipped_folder(job.agent, job.env_id))
+            assert job.model_digest
+    for env_id in envs.ENV_IDS:
+        names = agents.agents_for(env_id)
+        for agent in GENERIC_ALGOS:
+            assert (agent in names) == ((agent, env_id) in SHIPPED), (agent, env_id)
+
+
+def test_a_zoo_run_folder_loads_as_the_zoo_wrote_it(tmp_path):
+    """``model=DIR`` also takes the zoo's own layout: ``<Env-Id>.zip`` beside ``<Env-Id>/``."""
+    agent, env_id = "generic_ppo", "MinJerk/PointReach1D-v0"
+    shipped = shipped_folder(agent, env_id)
+    run = tmp_path / "MinJerk-PointReach1D-v0_1"
+    (run / "MinJerk-PointReach1D-v0").mkdir(parents=True)
+    shutil.copy(shipped / "model.zip", run / "MinJerk-PointReach1D-v0.zip")
+    for name in ("config.yml", "args.yml", "vecnormalize.pkl"):
+        shutil.copy(shipped / name, run / "MinJerk-PointReach1D-v0" / name)
+    obs = np.zeros(agents.make(agent, env_id).observation_space.shape, dtype=np.float32)
+    np.testing.assert_array_equal(
+        agents.make(agent, env_id, model=run).predict(obs)[0],
+        agents.make(agent, env_id).predict(obs)[0],
+    )
+
+
+def test_bad_input_is_refused_naming_it(tmp_path):
+    with pytest.raises(ValueError, match="agent must be one of"):
+        shipped_folder("td3", "MinJerk/PointReach1D-v0")
+    with pytest.raises(ValueError, match="takes model=DIR"):
+        agents.make("generic_ppo", "MinJerk/PointReach1D-v0", colour="red")
+    with pytest.raises(ValueError, match="agent must be one of"):
+        agents.make("generic_ppo", "MinJerk/PointReach2D-TargetJump-v0")
+    shipped = shipped_folder("generic_ppo", "MinJerk/PointReach1D-v0")
+    with pytest.raises(ValueError, match="not 'MinJerk/PointReach2D-v0'"):
+        check_zoo_run(shipped, "generic_ppo", "MinJerk/PointReach2D-v0")
+    with pytest.raises(ValueError, match="not 'sac'"):
+        check_zoo_run(shipped, "sac", "MinJerk/PointReach1D-v0")
+    with pytest.raises(FileNotFoundError, match="neither model.zip"):
+        check_zoo_run(tmp_path, "sac", "MinJerk/PointReach1D-v0")
+    (tmp_path / "config.yml").write_text("[unclosed")
+    with pytest.raises(ValueError, match="corrupt zoo record"):
+        read_zoo_yaml(tmp_path / "config.yml")
+
+
+def test_the_zoo_files_hold_one_block_per_shipped_task():
+    for agent, spec in GENERIC_ALGOS.items():
+        table = yaml.safe_load((ROOT / spec.conf_file).read_text())
+        shipped = {env_id for name, env_id in SHIPPED if name == agent}
+        assert shipped <= set(table), agent
+        for env_id in set(table) - {"default"}:
+            assert table[env_id]["policy"] == "MlpPolicy", (agent, env_id)
+
+
+def test_shipping_a_zoo_run_copies_what_loading_needs(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "train_generic", ROOT / "scripts/train_generic.py"
+    )
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    agent, env_id = "generic_ppo", "MinJerk/PointReach1D-v0"
+    source = shipped_folder(agent, env_id)
+    with pytest.raises(ValueError, match="wall_s"):
+        script.ship(source, agent, env_id, 0, 0.0, "cmd", models=tmp_path)
+    target = script.ship(source, agent, env_id, 0, 10.0, "cmd", models=tmp_path)
+    assert target == tmp_path / agent / "PointReach1D-v0"
+    assert (target / "model.zip").read_bytes() == (source / "model.zip").read_bytes()
+    record = yaml.safe_load((target / "training.yml").read_text())
+    shipped = yaml.safe_load((source / "training.yml").read_text())
+    assert (record["steps"], record["wall_s"], record["command"]) == (shipped["steps"], 10.0, "cmd")
+    assert sorted(p.name for p in target.iterdir()) == sorted(p.name for p in source.iterdir())
