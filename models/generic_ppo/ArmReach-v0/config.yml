@@ -1,0 +1,21 @@
+!!python/object/apply:collections.OrderedDict
+- - - batch_size
+    - 1024
+  - - gae_lambda
+    - 1.0
+  - - gamma
+    - 1.0
+  - - learning_rate
+    - lin_1e-3
+  - - n_envs
+    - 16
+  - - n_steps
+    - 256
+  - - n_timesteps
+    - 2400000.0
+  - - normalize
+    - '{''norm_obs'': True, ''norm_reward'': True}'
+  - - policy
+    - MlpPolicy
+  - - policy_kwargs
+    - dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0)
