@@ -1,0 +1,37 @@
+!!python/object/apply:collections.OrderedDict
+- - - batch_size
+    - 256
+  - - buffer_size
+    - 200000
+  - - ent_coef
+    - auto_0.01
+  - - gamma
+    - 1.0
+  - - gradient_steps
+    - 1
+  - - learning_rate
+    - lin_1e-3
+  - - learning_starts
+    - 2000
+  - - n_envs
+    - 4
+  - - n_timesteps
+    - 140000.0
+  - - normalize
+    - '{''norm_obs'': True, ''norm_reward'': True}'
+  - - policy
+    - MlpPolicy
+  - - policy_kwargs
+    - dict(net_arch=[64, 64], log_std_init=-3.0)
+  - - sde_sample_freq
+    - 4
+  - - target_entropy
+    - -6.0
+  - - tau
+    - 0.01
+  - - train_freq
+    - 1
+  - - use_sde
+    - true
+  - - use_sde_at_warmup
+    - true
