@@ -118,6 +118,21 @@ def _check_time_scaling(value: float | None, actor: str) -> float | None:
     return number
 
 
+def _check_memory_powers(value) -> tuple[float, ...]:
+    """A sequence of finite powers >= 0, one per memory block."""
+    try:
+        powers = tuple(float(p) for p in value)
+    except TypeError:
+        raise ValueError(f"memory_powers must be a sequence of numbers, got {value!r}") from None
+    if not all(np.isfinite(p) and p >= 0 for p in powers):
+        raise ValueError(f"memory_powers must be finite numbers >= 0, got {value!r}")
+    return powers
+
+
+def _check_memory_globals(value) -> int:
+    return checks.integer("memory_globals", value, 0)
+
+
 def _as_slice(indices: list[int]) -> slice:
     """Consecutive indices -> the slice that reads them (ValueError if they have a gap)."""
     if indices != list(range(indices[0], indices[0] + len(indices))):
@@ -136,7 +151,13 @@ def axis_layout(obs_size: int, dim: int) -> int:
 
 
 class AxisSharedExtractor(nn.Module):
-    """Actor and critic heads; ``forward_actor`` returns the mean action (batch, dim)."""
+    """Actor and critic heads; ``forward_actor`` returns the mean action (batch, dim).
+
+    ``memory_powers`` (one number per per-axis memory block) and ``memory_globals`` read the
+    event features of ``envs.memory.EventFeatures``: the blocks are gained as the state's
+    are (the gain on block m divided by ``(tau + c)`` to its power), the globals join the
+    clock that every head sees.
+    """
 
     def __init__(
         self,
@@ -148,33 +169,48 @@ class AxisSharedExtractor(nn.Module):
         actor: str = "mlp",
         time_features: int = 0,
         time_scaling: float | None = None,
+        memory_powers: tuple[float, ...] = (),
+        memory_globals: int = 0,
     ):
         super().__init__()
         self.dim = dim
-        self.order = axis_layout(obs_size, dim)
+        self.memory_globals = _check_memory_globals(memory_globals)
+        memory_powers = _check_memory_powers(memory_powers)
+        self.order = axis_layout(obs_size - self.memory_globals, dim) - len(memory_powers)
+        if self.order < 1:
+            raise ValueError(
+                f"observation size {obs_size} leaves no state block for {len(memory_powers)} "
+                f"memory blocks and {self.memory_globals} globals of dim {dim}"
+            )
+        self.gain_count = self.order + len(memory_powers)  # state blocks, then memory blocks
         self.outputs = 2 if state_dependent_std else 1
         self.actor_kind = _check_actor(actor)
         self.time_features = _check_time_features(time_features)
         self.time_scaling = _check_time_scaling(time_scaling, self.actor_kind)
         # observations have tau >= h > 0; the floor only guards c = 0 with a hand-made tau = 0
         self.tau_floor = 1e-3
-        # the power n - k of the time-to-go factor of derivative k
-        powers = th.arange(self.order, 0, -1, dtype=th.float32)
+        # the power n - k of the time-to-go factor of derivative k, then the memory blocks'
+        powers = th.tensor(
+            [float(self.order - k) for k in range(self.order)] + list(memory_powers),
+            dtype=th.float32,
+        )
         self.register_buffer("powers", powers, persistent=False)
-        clock_size = 2 + 2 * self.time_features
+        clock_size = 2 + self.memory_globals + 2 * self.time_features
         frequencies = _clock_frequencies(self.time_features)
         # not persistent: derived from time_features, and saved policies stay loadable
         self.register_buffer("frequencies", frequencies, persistent=False)
-        axis_size = self.order + clock_size
+        axis_size = self.gain_count + clock_size
         if actor == "gain":  # gains g_0..g_{n-1} (then the log std offset) from the clock
-            self.actor = _mlp([clock_size, *net_arch, self.order + self.outputs - 1], activation)
+            self.actor = _mlp(
+                [clock_size, *net_arch, self.gain_count + self.outputs - 1], activation
+            )
         else:
             self.actor = _mlp([axis_size, *net_arch, self.outputs], activation)
         self.critic_axis = _mlp([axis_size, *net_arch, 1], activation)
-        self.critic_full = _mlp([obs_size + clock_size - 2, *net_arch, 1], activation)
+        self.critic_full = _mlp([obs_size + 2 * self.time_features, *net_arch, 1], activation)
         self.latent_dim_pi = dim * self.outputs
         self.latent_dim_vf = 1
-        self.gain_rows = slice(0, self.order)  # the gains' rows of the actor's last layer
+        self.gain_rows = slice(0, self.gain_count)  # the gains' rows of the actor's last layer
 
     def heads(self) -> list[tuple[nn.Sequential, float]]:
         """The networks whose last layers get SB3's initial gains (policy 0.01, value 1)."""
@@ -187,14 +223,18 @@ class AxisSharedExtractor(nn.Module):
         super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     def clock(self, obs: th.Tensor) -> th.Tensor:
-        """(batch, obs) -> (batch, 2 + 2F): tau and h, then sin and cos of pi f tau, f = 1..F."""
+        """(batch, obs) -> (batch, G + 2 + 2F): the memory's globals, tau and h, then sin and
+        cos of pi f tau, f = 1..F."""
+        head = obs[:, -2 - self.memory_globals :]
         if not self.time_features:
-            return obs[:, -2:]
-        return th.cat([obs[:, -2:], _fourier_features(obs[:, -2:-1], self.frequencies)], dim=1)
+            return head
+        return th.cat([head, _fourier_features(obs[:, -2:-1], self.frequencies)], dim=1)
 
     def blocks(self, obs: th.Tensor) -> th.Tensor:
-        """(batch, obs) -> (batch, order, dim): derivative k of every axis in block k."""
-        return obs[:, : self.order * self.dim].reshape(obs.shape[0], self.order, self.dim)
+        """(batch, obs) -> (batch, order + M, dim): derivative k of every axis in block k,
+        then the M memory blocks."""
+        size = self.gain_count * self.dim
+        return obs[:, :size].reshape(obs.shape[0], self.gain_count, self.dim)
 
     def axes(self, obs: th.Tensor, clock: th.Tensor | None = None) -> th.Tensor:
         """(batch, obs) -> (batch, dim, order + clock): each axis's derivatives, then the clock."""
@@ -211,25 +251,28 @@ class AxisSharedExtractor(nn.Module):
         if self.time_scaling is None:
             return out
         tau = th.clamp(obs[:, -2:-1] + self.time_scaling, min=self.tau_floor)
-        factor = tau ** (-self.powers)  # (batch, order)
-        return th.cat([out[:, : self.order] * factor, out[:, self.order :]], dim=1)
+        factor = tau ** (-self.powers)  # (batch, order + M)
+        gains = self.gain_count
+        return th.cat([out[:, :gains] * factor, out[:, gains:]], dim=1)
 
     def forward_actor(self, obs: th.Tensor, clock: th.Tensor | None = None) -> th.Tensor:
         """The mean action (batch, dim), then (state_dependent_std) the log std offsets."""
         clock = self.clock(obs) if clock is None else clock
         if self.actor_kind == "gain":
-            out = self.gains(obs, clock)  # (batch, order [+ 1])
-            mean = (out[:, : self.order, None] * self.blocks(obs)).sum(dim=1)  # (batch, dim)
+            out = self.gains(obs, clock)  # (batch, order + M [+ 1])
+            gains = self.gain_count
+            mean = (out[:, :gains, None] * self.blocks(obs)).sum(dim=1)  # (batch, dim)
             if self.outputs == 1:
                 return mean
-            return th.cat([mean, out[:, self.order :].expand(obs.shape[0], self.dim)], dim=1)
+            return th.cat([mean, out[:, gains:].expand(obs.shape[0], self.dim)], dim=1)
         out = self.actor(self.axes(obs, clock))  # (batch, dim, outputs)
         return out.transpose(1, 2).reshape(obs.shape[0], self.dim * self.outputs)
 
     def forward_critic(self, obs: th.Tensor, clock: th.Tensor | None = None) -> th.Tensor:
         clock = self.clock(obs) if clock is None else clock
         per_axis = self.critic_axis(self.axes(obs, clock)).sum(dim=1)
-        full = th.cat([obs, clock[:, 2:]], dim=1) if self.time_features else obs
+        fourier = clock[:, 2 + self.memory_globals :]
+        full = th.cat([obs, fourier], dim=1) if self.time_features else obs
         return per_axis + self.critic_full(full)
 
     def forward(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
@@ -327,13 +370,24 @@ class AxisSharedPolicy(_HeadlessPolicy):
     the module docstring; default None: no scaling).
     """
 
-    def __init__(self, *args: Any, actor: str = "mlp", **kwargs: Any):
+    def __init__(
+        self,
+        *args: Any,
+        actor: str = "mlp",
+        memory_powers: tuple[float, ...] = (),
+        memory_globals: int = 0,
+        **kwargs: Any,
+    ):
         self.actor_kind = _check_actor(actor)
+        self.memory_powers = _check_memory_powers(memory_powers)
+        self.memory_globals = _check_memory_globals(memory_globals)
         super().__init__(*args, **kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data["actor"] = self.actor_kind
+        if self.memory_powers or self.memory_globals:
+            data.update(memory_powers=self.memory_powers, memory_globals=self.memory_globals)
         return data
 
     def scale_actions(self, factor: float) -> None:
@@ -345,7 +399,7 @@ class AxisSharedPolicy(_HeadlessPolicy):
         last = extractor.actor[-1]
         # the rows of the last layer that make the mean (the gains, for the gain actor)
         rows = (
-            slice(0, extractor.order)
+            extractor.gain_rows
             if extractor.actor_kind == "gain"
             else slice(0, None, extractor.outputs)
         )
@@ -370,7 +424,8 @@ class AxisSharedPolicy(_HeadlessPolicy):
             )
         steps = checks.integer("steps", steps, 1)
         k = np.arange(steps)
-        obs = np.zeros((steps, extractor.order * extractor.dim + 2), dtype=np.float32)
+        size = extractor.gain_count * extractor.dim + extractor.memory_globals + 2
+        obs = np.zeros((steps, size), dtype=np.float32)  # no event seen
         obs[:, -2], obs[:, -1] = 1.0 - k / steps, 1.0 / steps
         with th.no_grad():
             out = extractor.gains(th.as_tensor(obs, device=self.device))
@@ -386,6 +441,8 @@ class AxisSharedPolicy(_HeadlessPolicy):
             self.actor_kind,
             self.time_features,
             self.time_scaling,
+            self.memory_powers,
+            self.memory_globals,
         )
 
 

@@ -38,7 +38,10 @@ from agents.paths import (
     env_name,
     latest_checkpoint,
 )
-from agents.zoo_format import parse_normalize
+from agents.zoo_format import parse_normalize, resolve_wrapper
+
+#: The one observation wrapper the agent applies itself (``env_wrapper`` of a run).
+EVENT_FEATURES = "envs.memory.EventFeatures"
 
 
 def default_model_dir(env_id: str) -> Path:
@@ -158,6 +161,10 @@ class PPOAgent:
         normalizer: the run's ``VecNormalize`` (only its observation statistics are used) or
             None when observations were not normalised.
         env_id, env_kwargs: the task the policy was trained on (from the run's config).
+        env_wrapper: the run's ``env_wrapper`` (from its config): with
+            ``envs.memory.EventFeatures`` the agent keeps the event memory itself, one row per
+            row of the batches it is given, fed by its own actions (so it acts on the raw env,
+            one call per step, as every agent); any other wrapper is refused (ValueError).
     """
 
     name = "ppo"
@@ -169,7 +176,22 @@ class PPOAgent:
         env_id: str | None = None,
         env_kwargs: dict | None = None,
         model_dir: Path | None = None,
+        env_wrapper: Any = None,
     ):
+        wrapper = resolve_wrapper(env_wrapper)
+        if wrapper is not None and wrapper[0] != EVENT_FEATURES:
+            raise ValueError(
+                f"agent 'ppo' applies env_wrapper {EVENT_FEATURES} itself, not {wrapper[0]!r}: "
+                "evaluate that policy on the wrapped env with its own model.predict"
+            )
+        self.memory_config = None
+        if wrapper is not None:
+            import gymnasium as gym
+
+            import envs  # noqa: F401
+
+            self.memory_config = gym.make(env_id, **dict(env_kwargs or {})).unwrapped.config
+        self.memory = None
         self.model = model
         self.normalizer = normalizer if getattr(normalizer, "norm_obs", False) else None
         self.env_id = env_id
@@ -247,7 +269,8 @@ class PPOAgent:
                 ImportError,
             ) as error:
                 raise ValueError(f"corrupt VecNormalize statistics {stats}: {error}") from error
-        return cls(model, normalizer, config["env_id"], config["env_kwargs"], folder)
+        wrapper = (config.get("hyperparams") or {}).get("env_wrapper")
+        return cls(model, normalizer, config["env_id"], config["env_kwargs"], folder, wrapper)
 
     def predict(
         self,
@@ -258,6 +281,10 @@ class PPOAgent:
     ) -> tuple[np.ndarray, Any]:
         """SB3's interface on raw observations (obs_dim,) or (B, obs_dim); actions in [-1, 1]."""
         observation = np.asarray(observation, dtype=np.float32)
+        single = observation.ndim == 1
+        if self.memory_config is not None:
+            observation = self._with_memory(observation[None] if single else observation)
+            observation = observation[0] if single else observation
         expected = self.observation_space.shape
         if observation.shape[-len(expected) :] != expected:
             raise ValueError(
@@ -269,4 +296,14 @@ class PPOAgent:
         action, state = self.model.predict(
             observation, state=state, episode_start=episode_start, deterministic=deterministic
         )
+        if self.memory is not None:
+            self.memory.act(np.atleast_2d(action))
         return action, state
+
+    def _with_memory(self, observation: np.ndarray) -> np.ndarray:
+        """The batch (B, obs) with the event features of its rows' episodes so far."""
+        from envs.memory import PointEventMemory
+
+        if self.memory is None or self.memory.rows != len(observation):
+            self.memory = PointEventMemory(self.memory_config, len(observation))
+        return self.memory.augment(observation, self.memory.observe(observation))

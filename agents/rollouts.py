@@ -27,20 +27,32 @@ def has_native_vector_env(env_id: str) -> bool:
 
 
 def make_vec_env(
-    env_id: str, num_envs: int, seed: int | None = None, env_kwargs: Mapping | None = None
+    env_id: str,
+    num_envs: int,
+    seed: int | None = None,
+    env_kwargs: Mapping | None = None,
+    env_wrapper: Any = None,
 ):
     """An SB3 VecEnv of the task: the native batched env if it has one, else a DummyVecEnv
     (``agents.vec_env.InfoDummyVecEnv``: SB3's, without the deep copy of every step's infos).
 
     Copy i is seeded with ``seed + i`` either way (the same episodes as ``gym.make(env_id)``
     reset with that seed). Episodes carry ``info["episode"]`` (return, length).
+    ``env_wrapper`` (:func:`resolve_wrapper`) wraps every copy; on a native batched env by
+    its VecEnv twin (``agents.vec_env.VEC_WRAPPERS``) when it has one, else the copies run in
+    a DummyVecEnv.
     """
     import envs  # noqa: F401
+    from agents.zoo_format import resolve_wrapper
 
-    if has_native_vector_env(env_id):
+    wrapper = resolve_wrapper(env_wrapper)
+    from agents.vec_env import VEC_WRAPPERS
+
+    if has_native_vector_env(env_id) and (wrapper is None or wrapper[0] in VEC_WRAPPERS):
         from agents.vec_env import make_sb3_vec_env
 
-        return make_sb3_vec_env(env_id, num_envs, seed=seed, env_kwargs=dict(env_kwargs or {}))
+        venv = make_sb3_vec_env(env_id, num_envs, seed=seed, env_kwargs=dict(env_kwargs or {}))
+        return venv if wrapper is None else VEC_WRAPPERS[wrapper[0]](venv)
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 
     from agents.vec_env import InfoDummyVecEnv
@@ -49,7 +61,12 @@ def make_vec_env(
     # an env without rendering (the point mass) refuses that mode.
     kwargs = {"render_mode": None, **dict(env_kwargs or {})}
     return sb3_make_vec_env(
-        env_id, n_envs=num_envs, seed=seed, env_kwargs=kwargs, vec_env_cls=InfoDummyVecEnv
+        env_id,
+        n_envs=num_envs,
+        seed=seed,
+        env_kwargs=kwargs,
+        vec_env_cls=InfoDummyVecEnv,
+        wrapper_class=None if wrapper is None else wrapper[1],
     )
 
 

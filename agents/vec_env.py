@@ -20,7 +20,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
-from stable_baselines3.common.vec_env import DummyVecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from envs.reaching import LazyDict
@@ -199,3 +199,44 @@ class InfoDummyVecEnv(DummyVecEnv):
             self._save_obs(i, obs)
         infos = [dict(info) for info in self.buf_infos]
         return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), infos
+
+
+class VecEventFeatures(VecEnvWrapper):
+    """:class:`envs.memory.EventFeatures` for a whole VecEnv of a point-mass task: one
+    :class:`envs.memory.PointEventMemory` with a row per copy, so the native batched env keeps
+    its speed. The same observations as wrapping every copy, ``terminal_observation`` included.
+    """
+
+    def __init__(self, venv: VecEnv, config: Any = None):
+        from envs.memory import PointEventMemory
+
+        if config is None:
+            config = venv.get_attr("config", [0])[0]
+        self.memory = PointEventMemory(config, venv.num_envs)
+        super().__init__(
+            venv, observation_space=self.memory.observation_space(venv.observation_space)
+        )
+
+    def reset(self):
+        obs = self.venv.reset()
+        return self.memory.augment(obs, self.memory.observe(obs))
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self.memory.act(actions)
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, rewards, dones, infos = self.venv.step_wait()
+        ended = [i for i in np.flatnonzero(dones) if "terminal_observation" in infos[i]]
+        if ended:
+            last = np.stack([infos[i]["terminal_observation"] for i in ended])
+            augmented = self.memory.augment(last, self.memory.observe(last, np.array(ended)))
+            for row, i in enumerate(ended):
+                infos[i] = {**infos[i], "terminal_observation": augmented[row]}
+        return self.memory.augment(obs, self.memory.observe(obs)), rewards, dones, infos
+
+
+#: The VecEnv twin of a Gymnasium wrapper, applied to a native batched env at once.
+VEC_WRAPPERS: dict[str, Callable[[VecEnv], VecEnv]] = {
+    "envs.memory.EventFeatures": VecEventFeatures,
+}

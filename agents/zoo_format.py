@@ -75,3 +75,29 @@ def parse_normalize(value: Any) -> dict[str, Any] | None:
     if not isinstance(value, Mapping):
         raise ValueError(f"normalize must be a bool or a dict, got {value!r}")
     return dict(value)
+
+
+def resolve_wrapper(env_wrapper: Any) -> tuple[str, type] | None:
+    """(dotted path, class) of a block's ``env_wrapper`` (rl-baselines3-zoo's key: a dotted
+    path to a Gymnasium wrapper class, or a list of one); None for none. ValueError names it."""
+    import importlib
+
+    import gymnasium as gym
+
+    if env_wrapper is None:
+        return None
+    if isinstance(env_wrapper, list) and len(env_wrapper) == 1:
+        env_wrapper = env_wrapper[0]
+    if not isinstance(env_wrapper, str) or "." not in env_wrapper:
+        raise ValueError(
+            f"env_wrapper must be the dotted path of a gymnasium.Wrapper class (e.g. "
+            f"envs.memory.EventFeatures), got {env_wrapper!r}"
+        )
+    module, _, name = env_wrapper.rpartition(".")
+    try:
+        cls = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"env_wrapper {env_wrapper!r} does not import: {error}") from None
+    if not (isinstance(cls, type) and issubclass(cls, gym.Wrapper)):
+        raise ValueError(f"env_wrapper {env_wrapper!r} is not a gymnasium.Wrapper class")
+    return env_wrapper, cls

@@ -29,7 +29,13 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from agents.training import MAX_SEED, MAX_STEPS, STEPS_TEXT, creatable_problem  # noqa: E402
+from agents.training import (  # noqa: E402
+    BENCHMARK_SEED,
+    MAX_SEED,
+    MAX_STEPS,
+    STEPS_TEXT,
+    creatable_problem,
+)
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -150,3 +156,17 @@ def check_choice(parser: argparse.ArgumentParser, name: str, value: str, valid) 
     """Exit with status 2 and the list of valid choices if ``value`` is not one of them."""
     if value not in valid:
         parser.error(f"unknown {name} {value!r}; valid choices: {', '.join(valid)}")
+
+
+def add_episode_options(parser: argparse.ArgumentParser) -> None:
+    """``--episodes`` (>= 1, default 100) and ``--seed`` of the first episode (default the
+    held-out episodes of the bars, ``BENCHMARK_SEED``)."""
+    parser.add_argument(
+        "--episodes", type=positive_int, default=100, help="episodes per task (>= 1)"
+    )
+    parser.add_argument(
+        "--seed",
+        type=seed,
+        default=BENCHMARK_SEED,
+        help=f"seed of the first episode, in [0, {MAX_SEED}] (default {BENCHMARK_SEED})",
+    )

@@ -26,7 +26,6 @@ import envs  # noqa: F401
 from agents import cli as _cli
 from agents.floors import jump_floor, push_onset_floor
 from agents.io import atomic_write_json
-from agents.training import BENCHMARK_SEED
 from envs.tasks import TASKS as SUITE
 
 #: variant -> (the floor's name, the function that computes it per episode).
@@ -49,15 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = _cli.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument(
-        "--episodes", type=_cli.positive_int, default=100, help="episodes per task (>= 1)"
-    )
-    parser.add_argument(
-        "--seed",
-        type=_cli.seed,
-        default=BENCHMARK_SEED,
-        help=f"seed of the first episode, in [0, {_cli.MAX_SEED}] (default {BENCHMARK_SEED})",
-    )
+    _cli.add_episode_options(parser)
     parser.add_argument("--json", type=Path, help="write the table as JSON to this file")
     args = parser.parse_args(argv)
     _cli.check_output_file(parser, "--json", args.json)

@@ -48,7 +48,13 @@ class MetricsEvalCallback(BaseCallback):
         if self._venv is None:
             copies = self.episodes if has_native_vector_env(run.env_id) else min(self.episodes, 8)
             self._venv = make_vec_env(run.env_id, copies, env_kwargs=run.env_kwargs)
-        agent = PPOAgent(self.model, run.normalizer(), run.env_id, run.env_kwargs)
+        agent = PPOAgent(
+            self.model,
+            run.normalizer(),
+            run.env_id,
+            run.env_kwargs,
+            env_wrapper=run.hyperparams.get("env_wrapper"),
+        )
         records = run_episodes(
             agent, run.env_id, self.episodes, TRAINING_EVAL_SEED, venv=self._venv
         )

@@ -26,7 +26,13 @@ import yaml
 from agents.paths import HYPERPARAMS_PATH, MODEL_FILE, RECIPES_PATH
 from agents.training.imitation import imitation_options
 from agents.training.init_from import source_folder
-from agents.zoo_format import parse_normalize, parse_policy_kwargs, parse_schedule, resolve_policy
+from agents.zoo_format import (
+    parse_normalize,
+    parse_policy_kwargs,
+    parse_schedule,
+    resolve_policy,
+    resolve_wrapper,
+)
 
 #: Keys of a block that rl-baselines3-zoo does not accept (RECIPES_PATH holds them).
 PROJECT_KEYS = (
@@ -43,7 +49,7 @@ PROJECT_KEYS = (
 )
 #: Keys of a hyperparameter block that configure the run rather than the PPO constructor:
 #: zoo's run keys and the project's (``env_id`` names the task and is neither).
-RUN_KEYS = ("policy", "n_timesteps", "n_envs", "normalize", "env_kwargs") + tuple(
+RUN_KEYS = ("policy", "n_timesteps", "n_envs", "normalize", "env_kwargs", "env_wrapper") + tuple(
     key for key in PROJECT_KEYS if key != "env_id"
 )
 
@@ -293,6 +299,7 @@ def _check_values(hp: Mapping[str, Any]) -> dict[str, Any] | None:
             _parsed(hp, key, parse_schedule)
     if "policy_kwargs" in hp:
         _parsed(hp, "policy_kwargs", parse_policy_kwargs)
+    resolve_wrapper(hp.get("env_wrapper"))
     for key in ("env_kwargs", "train_env_kwargs"):
         if hp.get(key) is not None and not isinstance(hp[key], Mapping):
             raise ValueError(f"{key} must be a mapping of keyword arguments, got {hp[key]!r}")

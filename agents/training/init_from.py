@@ -107,11 +107,13 @@ def _copy_parameters(policy, source_policy, source: str | os.PathLike) -> list[s
         for name, value in theirs.items()
         if name != "log_std" and name in ours and ours[name].shape == value.shape
     ]
+    copied += _memory_actor(policy, source_policy, theirs, ours)
     if not copied:
         raise ValueError(f"init_from {source}: no parameter of that policy fits this one")
     with th.no_grad():
         for name in copied:
-            ours[name].copy_(theirs[name])
+            if ours[name].shape == theirs[name].shape:
+                ours[name].copy_(theirs[name])
         if "log_std" in theirs and "log_std" in ours:
             ours["log_std"].fill_(float(theirs["log_std"].mean()))
             if ours["log_std"].shape == theirs["log_std"].shape:
@@ -119,3 +121,35 @@ def _copy_parameters(policy, source_policy, source: str | os.PathLike) -> list[s
             copied.append("log_std")
     policy.load_state_dict(ours)
     return copied
+
+
+def _memory_actor(policy, source_policy, theirs: dict, ours: dict) -> list[str]:
+    """Fill the gain actor of a policy with memory (``memory_powers``, ``memory_globals``)
+    from a memoryless one of the same order: the same gains on the state, 0 on the memory
+    blocks, the globals' inputs at 0, so it starts as the source's law. The names it filled
+    (their entries of ``ours`` edited in place); [] when the two are not of that kind."""
+    mine = getattr(policy, "mlp_extractor", None)
+    source = getattr(source_policy, "mlp_extractor", None)
+    if not all(getattr(e, "actor_kind", None) == "gain" for e in (mine, source)):
+        return []
+    if mine.order != source.order or source.gain_count != source.order:
+        return []
+    extra_gains, extra_inputs = mine.gain_count - mine.order, mine.memory_globals
+    linear = [i for i, layer in enumerate(mine.actor) if hasattr(layer, "weight")]
+    if not (extra_gains or extra_inputs) or len(linear) < 2:
+        return []
+    first = f"mlp_extractor.actor.{linear[0]}.weight"
+    last = f"mlp_extractor.actor.{linear[-1]}"
+    if ours[first].shape != (theirs[first].shape[0], theirs[first].shape[1] + extra_inputs):
+        return []
+    filled = [first]
+    ours[first].zero_()
+    ours[first][:, extra_inputs:] = theirs[first]  # the globals come first in the clock
+    for name in (f"{last}.weight", f"{last}.bias"):
+        if ours[name].shape[0] != theirs[name].shape[0] + extra_gains:
+            return []
+        ours[name].zero_()
+        ours[name][: mine.order] = theirs[name][: mine.order]  # the state's gains
+        ours[name][mine.gain_count :] = theirs[name][mine.order :]  # the noise offset
+        filled.append(name)
+    return filled

@@ -199,7 +199,13 @@ class TrainingRun:
             # the clone is fitted on raw observations; running moments would move its inputs
             raise ValueError("imitate needs normalize with norm_obs False (or no normalize)")
         n_envs = int(hp.get("n_envs", 16))
-        venv = make_vec_env(self.env_id, n_envs, seed=self.seed, env_kwargs=self.train_env_kwargs)
+        venv = make_vec_env(
+            self.env_id,
+            n_envs,
+            seed=self.seed,
+            env_kwargs=self.train_env_kwargs,
+            env_wrapper=hp.get("env_wrapper"),
+        )
         arguments = ppo_arguments(hp)
         if ramp:
             arguments["learning_rate"] = WarmupSchedule(
