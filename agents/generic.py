@@ -70,12 +70,20 @@ def generic_algo(agent: str) -> GenericAlgo:
 
 
 def shipped_folder(agent: str, env_id: str | None, root: Path | None = None) -> Path | None:
-    """``models/<agent>/<task>/`` when it holds a ``model.zip``, else None."""
+    """``models/<agent>/<task>/`` when it holds a ``model.zip`` of a run on ``env_id`` itself
+    (its ``args.yml`` names the id: another namespace's task of the same name gets none),
+    else None."""
     generic_algo(agent)
     if not env_id:
         return None
     folder = Path(root if root is not None else MODELS_DIR) / agent / env_name(env_id)
-    return folder if (folder / MODEL_FILE).is_file() else None
+    if not (folder / MODEL_FILE).is_file() or not (folder / ZOO_ARGS_FILE).is_file():
+        return None
+    try:
+        trained_on = read_zoo_yaml(folder / ZOO_ARGS_FILE).get("env")
+    except (OSError, ValueError):
+        return None
+    return folder if trained_on == env_id else None
 
 
 class _ZooLoader(yaml.SafeLoader):

@@ -447,7 +447,8 @@ def test_an_agent_applies_only_where_it_declares(point_only_agent):
     point, arm = "MinJerk/PointReach2D-v0", "MinJerk/ArmReach-v0"
     assert point_only_agent in agents.agents_for(point)
     assert point_only_agent not in agents.agents_for(arm)
-    assert agents.agents_for(arm) == ("informed", "feedback", "min_jerk", "ppo", "zero")
+    arm_agents = ("informed", "feedback", "min_jerk", "ppo", "generic_ppo", "sac", "zero")
+    assert agents.agents_for(arm) == arm_agents  # the generic ones: runs shipped for ArmReach-v0
     with pytest.raises(ValueError, match="agent must be one of"):
         agents.make(point_only_agent, arm)
     jobs = plan_jobs([point, arm], 1, 0, agent_names=[point_only_agent])

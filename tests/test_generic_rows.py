@@ -153,3 +153,8 @@ def test_shipping_a_zoo_run_copies_what_loading_needs(tmp_path):
     shipped = yaml.safe_load((source / "training.yml").read_text())
     assert (record["steps"], record["wall_s"], record["command"]) == (shipped["steps"], 10.0, "cmd")
     assert sorted(p.name for p in target.iterdir()) == sorted(p.name for p in source.iterdir())
+
+
+def test_a_task_of_another_namespace_with_the_same_name_gets_no_generic_run():
+    assert shipped_folder("generic_ppo", "Oddities/PointReach1D-v0") is None
+    assert shipped_folder("generic_ppo", "MinJerk/PointReach1D-v0") is not None
