@@ -222,6 +222,7 @@ def test_the_installed_wheel_evaluates_every_agent_from_another_folder(installed
     assert out["ppo"] == 1.0
     for env_id in ("MinJerk/PointReach2D-v0", "MinJerk/ArmReach-v0"):
         assert f"{env_id} ppo" in out and f"{env_id} feedback" in out
+        assert f"{env_id} generic_ppo" in out and f"{env_id} sac" in out  # models/<agent>/
 
 
 @pytest.mark.slow
