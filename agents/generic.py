@@ -11,6 +11,7 @@ are ``models/<agent>/<id without namespace>/``:
 ``config.yml``         the zoo's record of the block's hyperparameters
 ``args.yml``           the zoo's record of its command line (``env``, ``algo``, ``seed``)
 ``training.yml``       algo, env id, seed, steps, wall seconds and the command that trained it
+``curve.csv``          the training curve from the zoo's monitor files (:func:`monitor_curve`)
 =====================  =====================================================================
 
 An agent applies to a task only where such a folder is shipped (:func:`shipped_folder`).
@@ -23,6 +24,9 @@ shares). Model files are pickles: load them only from trusted sources.
 
 from __future__ import annotations
 
+import csv
+import io
+import json
 import os
 import pickle
 import zipfile
@@ -40,6 +44,11 @@ ZOO_CONFIG_FILE = "config.yml"
 ZOO_ARGS_FILE = "args.yml"
 #: The shipped run's training record (steps, wall time, command).
 TRAINING_RECORD_FILE = "training.yml"
+#: The columns of a shipped run's ``curve.csv``: the run's steps at the end of a bin, the
+#: training episodes that ended in it, their median and mean return, the wall seconds.
+MONITOR_CURVE_COLUMNS = ("steps", "episodes", "return_median", "return_mean", "wall_time")
+#: Bins of a monitor curve: 64 equal spans of the run's steps (1.6% each).
+MONITOR_CURVE_BINS = 64
 
 
 @dataclass(frozen=True)
@@ -165,6 +174,72 @@ def check_zoo_run(folder: str | os.PathLike, agent: str, env_id: str) -> tuple[Z
             f"model folder {folder} has no {STATS_FILE}, but its run normalised observations"
         )
     return run, hyperparams
+
+
+def monitor_episodes(folder: str | os.PathLike) -> list[tuple[float, int, float]]:
+    """(wall seconds, length, return) of every training episode in the SB3 Monitor files
+    ``*.monitor.csv`` of ``folder`` (one per copy of the env), ordered by the time it ended;
+    the seconds count from the first copy's start. FileNotFoundError / ValueError naming the
+    folder or file."""
+    files = sorted(Path(folder).glob("*.monitor.csv"))
+    if not files:
+        raise FileNotFoundError(f"{folder} has no *.monitor.csv files")
+    ended = []
+    starts = []
+    for path in files:
+        with path.open() as file:
+            header = file.readline()
+            if not header.startswith("#"):
+                raise ValueError(f"{path}: not an SB3 Monitor file (no '#' header line)")
+            starts.append(float(json.loads(header[1:])["t_start"]))
+            for row in csv.DictReader(file):
+                ended.append((starts[-1] + float(row["t"]), int(row["l"]), float(row["r"])))
+    if not ended:
+        raise ValueError(f"{folder}: its monitor files hold no finished episode")
+    origin = min(starts)
+    return sorted((t - origin, length, ret) for t, length, ret in ended)
+
+
+def monitor_curve(
+    folder: str | os.PathLike, bins: int = MONITOR_CURVE_BINS
+) -> list[dict[str, float]]:
+    """The training curve of a zoo run from its monitor files (:func:`monitor_episodes`): the
+    steps of every copy together, cut into ``bins`` equal spans; per non-empty span the steps
+    and wall seconds at its last episode's end and the median and mean return of its episodes
+    (training episodes: the stochastic policy, exploration included)."""
+    import numpy as np
+
+    if bins < 1:
+        raise ValueError(f"bins must be >= 1, got {bins}")
+    wall, length, returns = (np.array(column) for column in zip(*monitor_episodes(folder)))
+    steps = np.cumsum(length)
+    which = np.minimum((steps * bins - 1) // steps[-1], bins - 1)
+    rows = []
+    for b in np.unique(which):
+        inside = which == b
+        last = np.flatnonzero(inside)[-1]
+        rows.append(
+            {
+                "steps": int(steps[last]),
+                "episodes": int(inside.sum()),
+                "return_median": float(np.median(returns[inside])),
+                "return_mean": float(np.mean(returns[inside])),
+                "wall_time": float(wall[last]),
+            }
+        )
+    return rows
+
+
+def monitor_curve_text(rows: list[dict[str, float]]) -> str:
+    """``rows`` of :func:`monitor_curve` as CSV text, numbers to 6 significant digits."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(MONITOR_CURVE_COLUMNS)
+    for row in rows:
+        writer.writerow(
+            [row[k] if isinstance(row[k], int) else f"{row[k]:.6g}" for k in MONITOR_CURVE_COLUMNS]
+        )
+    return buffer.getvalue()
 
 
 def _load_stats(path: Path, shape: tuple[int, ...]) -> Any:

@@ -14,8 +14,10 @@ Runs, on one torch thread,
 (``--eval-freq -1``: no periodic evaluation; the benchmark scores the policy), times it, and
 copies what loading needs into ``models/<agent>/<id without namespace>/`` (``agents.generic``):
 the model, its VecNormalize statistics, the zoo's ``config.yml`` and ``args.yml``, and
-``training.yml`` (algo, env id, seed, steps, wall seconds, command). Each file is written
-atomically; the zoo's own run folder (monitor logs) stays under ``--log-folder``.
+``training.yml`` (algo, env id, seed, steps, wall seconds, command), and ``curve.csv``, the
+training curve from the run's monitor files (``agents.generic.monitor_curve``: median and mean
+training-episode return over 64 spans of the run's steps). Each file is written atomically;
+the zoo's own run folder (monitor logs) stays under ``--log-folder``.
 """
 
 from __future__ import annotations
@@ -38,9 +40,11 @@ from agents.generic import (  # noqa: E402
     ZOO_ARGS_FILE,
     ZOO_CONFIG_FILE,
     check_zoo_run,
+    monitor_curve,
+    monitor_curve_text,
 )
 from agents.io import atomic_write, atomic_write_text  # noqa: E402
-from agents.paths import MODEL_FILE, MODELS_DIR, STATS_FILE, env_name  # noqa: E402
+from agents.paths import CURVE_FILE, MODEL_FILE, MODELS_DIR, STATS_FILE, env_name  # noqa: E402
 from agents.ppo import check_model_zip  # noqa: E402
 
 
@@ -76,7 +80,9 @@ def ship(
     models: Path = MODELS_DIR,
 ) -> Path:
     """Copy a zoo run's model, statistics and records into ``models/<agent>/<task>/`` and
-    write its ``training.yml``; the folder."""
+    write its ``training.yml`` and, from the run's monitor files, its ``curve.csv`` (a
+    shipped folder's own ``curve.csv`` is copied; without either the target has none); the
+    folder."""
     if not (wall_s > 0):
         raise ValueError(f"wall_s must be a positive number of seconds, got {wall_s}")
     run, _ = check_zoo_run(run_dir, agent, env_id)
@@ -89,6 +95,12 @@ def ship(
     for name, source in copies.items():
         data = source.read_bytes()
         atomic_write(target / name, lambda file, data=data: file.write(data), mode="wb")
+    if any(Path(run_dir).glob("*.monitor.csv")):
+        atomic_write_text(target / CURVE_FILE, monitor_curve_text(monitor_curve(run_dir)))
+    elif (Path(run_dir) / CURVE_FILE).is_file():
+        atomic_write_text(target / CURVE_FILE, (Path(run_dir) / CURVE_FILE).read_text())
+    elif (target / CURVE_FILE).exists():
+        (target / CURVE_FILE).unlink()
     steps = check_model_zip(target / MODEL_FILE)
     record = {
         "algo": GENERIC_ALGOS[agent].algo,

@@ -134,7 +134,7 @@ def test_the_zoo_files_hold_one_block_per_shipped_task():
             assert table[env_id]["policy"] == "MlpPolicy", (agent, env_id)
 
 
-def test_shipping_a_zoo_run_copies_what_loading_needs(tmp_path):
+def _train_generic_script():
     import importlib.util
 
     spec = importlib.util.spec_from_file_location(
@@ -142,6 +142,11 @@ def test_shipping_a_zoo_run_copies_what_loading_needs(tmp_path):
     )
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
+    return script
+
+
+def test_shipping_a_zoo_run_copies_what_loading_needs(tmp_path):
+    script = _train_generic_script()
     agent, env_id = "generic_ppo", "MinJerk/PointReach1D-v0"
     source = shipped_folder(agent, env_id)
     with pytest.raises(ValueError, match="wall_s"):
@@ -158,3 +163,42 @@ def test_shipping_a_zoo_run_copies_what_loading_needs(tmp_path):
 def test_a_task_of_another_namespace_with_the_same_name_gets_no_generic_run():
     assert shipped_folder("generic_ppo", "Oddities/PointReach1D-v0") is None
     assert shipped_folder("generic_ppo", "MinJerk/PointReach1D-v0") is not None
+
+
+def _monitor(path, t_start, rows):
+    lines = [f'#{{"t_start": {t_start}, "env_id": "MinJerk/PointReach1D-v0"}}', "r,l,t"]
+    path.write_text("\n".join([*lines, *(f"{r},{n},{t}" for r, n, t in rows)]) + "\n")
+
+
+def test_a_monitor_curve_bins_every_copys_episodes_in_time_order(tmp_path):
+    from agents.generic import monitor_curve, monitor_curve_text, monitor_episodes
+
+    # two copies started 1 s apart; episodes of 50 steps (r, l, t since the copy's start)
+    _monitor(tmp_path / "0.monitor.csv", 100.0, [(-9.0, 50, 1.0), (-3.0, 50, 3.0)])
+    _monitor(tmp_path / "1.monitor.csv", 101.0, [(-7.0, 50, 1.0), (-1.0, 50, 3.0)])
+    assert [e[2] for e in monitor_episodes(tmp_path)] == [-9.0, -7.0, -3.0, -1.0]
+    rows = monitor_curve(tmp_path, bins=2)
+    assert [r["steps"] for r in rows] == [100, 200]
+    assert [r["episodes"] for r in rows] == [2, 2]
+    assert [r["return_median"] for r in rows] == [-8.0, -2.0]
+    assert [r["return_mean"] for r in rows] == [-8.0, -2.0]
+    assert [r["wall_time"] for r in rows] == [2.0, 4.0]
+    assert len(monitor_curve(tmp_path, bins=64)) == 4  # empty spans are left out
+    text = monitor_curve_text(rows)
+    assert text.splitlines()[0] == "steps,episodes,return_median,return_mean,wall_time"
+    assert text.splitlines()[2] == "200,2,-2,-2,4"
+    with pytest.raises(FileNotFoundError, match="monitor"):
+        monitor_curve(tmp_path / "none")
+
+
+def test_shipping_a_zoo_run_writes_its_curve_from_its_monitor_files(tmp_path):
+    script = _train_generic_script()
+    agent, env_id = "generic_ppo", "MinJerk/PointReach1D-v0"
+    run = tmp_path / "run"
+    shutil.copytree(shipped_folder(agent, env_id), run)
+    (run / "curve.csv").unlink()
+    _monitor(run / "0.monitor.csv", 0.0, [(-5.0, 50, 1.0), (-4.0, 50, 2.0)])
+    target = script.ship(run, agent, env_id, 0, 10.0, "cmd", models=tmp_path / "models")
+    lines = (target / "curve.csv").read_text().splitlines()
+    header = "steps,episodes,return_median,return_mean,wall_time"
+    assert lines == [header, "50,1,-5,-5,1", "100,1,-4,-4,2"]
