@@ -24,6 +24,7 @@ FIGURE_FUNCTIONS = (
     "figure_summary",
     "figure_learning_curves",
     "figure_gains",
+    "figure_learning_curves_all",
 )
 
 
@@ -206,3 +207,36 @@ def test_a_changed_input_redraws_only_its_figure(small_benchmark, monkeypatch):
     report.build_report(changed, jobs, out, model_root=models)
     assert drawn == ["summary", "summary"]
     assert (out / "figures" / "summary.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_the_learning_curves_of_every_algorithm_follow_ppos_stages(tmp_path):
+    models = tmp_path / "models"
+    for name, start in (
+        ("PointReach1D-v0-stage1", None),
+        ("PointReach1D-v0", "PointReach1D-v0-stage1"),
+    ):
+        (models / name).mkdir(parents=True)
+        hyperparams = {"init_from": f"models/{start}"} if start else {}
+        (models / name / "config.yml").write_text(json.dumps({"hyperparams": hyperparams}))
+        (models / name / "curve.csv").write_text("steps,return\n0,-999\n100,-1\n")
+    (models / "sac" / "PointReach1D-v0").mkdir(parents=True)
+    (models / "sac" / "PointReach1D-v0" / "curve.csv").write_text(
+        "steps,episodes,return_median,return_mean,wall_time\n50,1,-5,-6,1\n"
+    )
+    results = [
+        {
+            "agent": "optimal",
+            "env": "MinJerk/PointReach1D-v0",
+            "summary": {"return": _stats(-0.001)},
+        }
+    ]
+    curves = report.all_learning_curves(models, results)
+    assert list(curves) == ["PointReach1D-v0"]
+    ppo = curves["PointReach1D-v0"]["ppo"]
+    assert ppo["stages"] == ["PointReach1D-v0-stage1", "PointReach1D-v0"]
+    assert ppo["steps"].tolist() == [0, 100, 100, 200] and ppo["starts"].tolist() == [100]
+    assert curves["PointReach1D-v0"]["sac"]["return"].tolist() == [-5.0]
+    assert curves["PointReach1D-v0"]["baseline"] == {"agent": "optimal", "return": -0.001}
+    path = report.figure_learning_curves_all(curves, tmp_path / "all.png")
+    assert path.read_bytes().startswith(b"\x89PNG")
+    assert report.figure_learning_curves_all({}, tmp_path / "none.png") is None

@@ -14,7 +14,10 @@ Figures (PNG under ``<out>/figures/``), each with axes in units:
 (f) ``summary.png``: jerk_ratio and endpoint_error per agent per task;
 (g) ``learning_curves.png``: PPO learning curves of the shipped runs;
 (h) ``learned_gains.png``: the feedback gains of the gain-actor PPO policies of the point-mass
-    tasks against the LQ optimum's (``AxisSharedPolicy.gain_schedule``).
+    tasks against the LQ optimum's (``AxisSharedPolicy.gain_schedule``);
+(i) ``learning_curves_all.png``: episode return against environment steps of every algorithm
+    on the nominal tasks: PPO's deterministic evaluations along its stages, the generic
+    agents' training episodes (their ``curve.csv``) and a baseline's mean return.
 
 Numbers are reported at the precision the computation supports: a statistic below its metric's
 resolution (:func:`resolution`) is float noise and reads "< 10 nm" (or the metric's label) in
@@ -33,7 +36,7 @@ The modules, one job each::
 
     tables     precision (resolutions, significant digits) and the four table files
     readme     the README's results block
-    figures    the figure functions (a)-(h) and the PNG settings
+    figures    the figure functions (a)-(i) and the PNG settings
     sources    the trajectories and policy evaluations the figures draw
     manifest   the figure record: input digests, drawing only where they changed
 
@@ -60,6 +63,7 @@ from agents.report.figures import (
     figure_arm,
     figure_gains,
     figure_learning_curves,
+    figure_learning_curves_all,
     figure_orders,
     figure_responses,
     figure_seed,
@@ -85,6 +89,7 @@ from agents.report.sources import (
     _load_trajectories,
     _one_episode_per_target,
     _order_folders,
+    all_learning_curves,
     cost_order_profiles,
     gain_folders,
     gain_schedules,
@@ -139,6 +144,7 @@ __all__ = [
     "TABLE_FILES",
     "TIME_RESOLUTION",
     "TRAJECTORY_DECIMALS",
+    "all_learning_curves",
     "comparable_schedules",
     "cost_order_profiles",
     "drawn_trajectories",
@@ -146,6 +152,7 @@ __all__ = [
     "figure_arm",
     "figure_gains",
     "figure_learning_curves",
+    "figure_learning_curves_all",
     "figure_orders",
     "figure_responses",
     "figure_seed",
@@ -194,7 +201,7 @@ def build_report(
     readme: Path | None = None,
     model_root: Path | None = None,
 ) -> list[Path]:
-    """Tables and figures (a)-(h) of the benchmark from its job results; returns the files
+    """Tables and figures (a)-(i) of the benchmark from its job results; returns the files
     whose content changed (the rest are left alone, their modification times included).
 
     ``readme``: the file whose results block (between :data:`README_MARKERS`) receives the
@@ -220,6 +227,10 @@ def build_report(
     _make_trajectory_figures(record, _load_trajectories(jobs, out_dir))
     record.make("summary.png", [summary_bars(results)], lambda path: figure_summary(results, path))
     _make_policy_figures(record, model_root, policy_code)
+    curves = all_learning_curves(model_root, results)
+    record.make(
+        "learning_curves_all.png", [curves], lambda path: figure_learning_curves_all(curves, path)
+    )
     if record.save():
         written.append(record.path)
     return written + record.written

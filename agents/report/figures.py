@@ -2,7 +2,8 @@
 
 (a) :func:`figure_seed`, (b) :func:`figure_orders`, (c) :func:`figure_agents`,
 (d) :func:`figure_responses`, (e) :func:`figure_arm`, (f) :func:`figure_summary`,
-(g) :func:`figure_learning_curves`, (h) :func:`figure_gains`. PNGs carry no software version
+(g) :func:`figure_learning_curves`, (h) :func:`figure_gains`,
+(i) :func:`figure_learning_curves_all`. PNGs carry no software version
 (:data:`SAVE_OPTIONS`), and a file whose bytes equal the new drawing is not written again.
 """
 
@@ -342,6 +343,57 @@ def figure_learning_curves(model_root: Path, path: Path) -> Path | None:
         ax.grid(alpha=0.3)
     axes[1].legend(fontsize=7)
     fig.suptitle("PPO learning curves (periodic deterministic evaluation)")
+    return _save(fig, path)
+
+
+def figure_learning_curves_all(curves: dict[str, dict[str, Any]], path: Path) -> Path | None:
+    """(i) Episode return against environment steps of every algorithm, one panel per task:
+    the project's PPO (deterministic evaluations along its chain of stages), the generic
+    agents (median training-episode return of their stochastic policies) and a baseline's
+    mean return (``agents.report.sources.all_learning_curves``)."""
+    if not curves:
+        return None
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(curves), figsize=(5.4 * len(curves), 4.6), sharey=True)
+    for ax, (task, item) in zip(np.atleast_1d(axes), curves.items(), strict=True):
+        title = task
+        if "ppo" in item:
+            ppo = item["ppo"]
+            ax.plot(ppo["steps"], ppo["return"], color=agent_colour("ppo"), label="ppo")
+            for start in ppo["starts"]:
+                ax.axvline(start, color=agent_colour("ppo"), ls=":", lw=0.8)
+            title += "\nppo: " + " \u2192 ".join(ppo["stages"])
+        for agent, what in (("generic_ppo", "PPO MlpPolicy"), ("sac", "SAC MlpPolicy")):
+            if agent in item:
+                ax.plot(
+                    item[agent]["steps"],
+                    item[agent]["return"],
+                    color=agent_colour(agent),
+                    label=f"{agent} ({what}, training episodes)",
+                )
+        if "baseline" in item:
+            baseline = item["baseline"]
+            ax.axhline(
+                baseline["return"],
+                color="k",
+                ls="--",
+                lw=0.9,
+                label=f"{baseline['agent']} (mean return {baseline['return']:.3g})",
+            )
+        ax.set_xscale("log")
+        ax.set_yscale("symlog", linthresh=1e-3)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("environment steps")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, 0.96))
+    np.atleast_1d(axes)[0].set_ylabel("episode return (symlog, linear within 1e-3)")
+    fig.suptitle(
+        "episode return of every algorithm: ppo, deterministic evaluations along its stages "
+        "(dotted: a stage warm-started from the one before);\ngeneric_ppo and sac, the median "
+        "return of their training episodes (stochastic policies) per 1/64 of the run's steps",
+        fontsize=10,
+        y=1.05,
+    )
     return _save(fig, path)
 
 

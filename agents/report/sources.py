@@ -1,5 +1,6 @@
 """What the figures draw beyond the tables: the jobs' trajectories and evaluations of the
-shipped PPO policies (the cost-order speed profiles and the gain-actor feedback gains).
+shipped PPO policies (the cost-order speed profiles and the gain-actor feedback gains), and the
+learning curves of every algorithm (``curve.csv`` of the PPO runs and of the generic runs).
 
 Which policies a figure evaluates is read off the task specs (``envs.tasks``): the policies of
 a task are its own folder under ``models/`` and those of its presets that are not stages
@@ -134,3 +135,93 @@ def cost_order_profiles(model_root: Path) -> dict[int, tuple[np.ndarray, np.ndar
         amplitude = result.episodes[0]["amplitude"]
         profiles[order] = (tr["t"][0] / duration, _speed(tr["vel"][0]) / (amplitude / duration))
     return dict(sorted(profiles.items()))
+
+
+#: The tasks of ``learning_curves_all.png``, one panel each, and the algorithms it draws.
+ALL_CURVES_TASKS = ("MinJerk/PointReach1D-v0", "MinJerk/PointReach2D-v0", "MinJerk/ArmReach-v0")
+ALL_CURVES_GENERIC = ("generic_ppo", "sac")
+#: The baseline drawn as a horizontal line: the first of these with a result on the task.
+ALL_CURVES_BASELINES = ("optimal", "min_jerk")
+
+
+def _curve_columns(path: Path, columns: tuple[str, ...]) -> dict[str, np.ndarray] | None:
+    """The named columns of a curve CSV as float arrays (missing cells as NaN); None without
+    the file, a row or one of the columns."""
+    import csv
+
+    if not path.is_file():
+        return None
+    with path.open() as file:
+        rows = list(csv.DictReader(file))
+    if not rows or any(c not in rows[0] for c in columns):
+        return None
+    return {
+        c: np.array([float(r[c]) if r[c] not in ("", "nan") else np.nan for r in rows])
+        for c in columns
+    }
+
+
+def ppo_chain(model_root: Path, name: str) -> list[Path]:
+    """The shipped PPO run ``name`` and the runs it was warm-started from (its ``config.yml``'s
+    ``init_from``, followed back), first stage first; those without a folder are left out."""
+    import yaml
+
+    chain: list[Path] = []
+    folder = Path(model_root) / name
+    while folder.is_dir() and folder not in chain:
+        chain.insert(0, folder)
+        config = folder / "config.yml"
+        record = yaml.safe_load(config.read_text()) if config.is_file() else None
+        start = ((record or {}).get("hyperparams") or {}).get("init_from")
+        if not start:
+            break
+        folder = Path(model_root) / Path(start).name
+    return chain
+
+
+def all_learning_curves(model_root: Path, results) -> dict[str, dict[str, Any]]:
+    """What ``learning_curves_all.png`` draws, per task of :data:`ALL_CURVES_TASKS` with a
+    curve: ``ppo`` (the deterministic evaluations of its chain of stages, each stage's steps
+    after the previous stage's last, and the steps where each later stage starts), the generic
+    agents' training curves (median training-episode return), and ``baseline`` (the agent of
+    :data:`ALL_CURVES_BASELINES` with a result on the task and its mean return)."""
+    from agents.report.manifest import _round_relative
+
+    drawn: dict[str, dict[str, Any]] = {}
+    for task in ALL_CURVES_TASKS:
+        name = task.split("/")[-1]
+        item: dict[str, Any] = {}
+        stages, names, offset, starts = [], [], 0.0, []
+        for folder in ppo_chain(model_root, name):
+            curve = _curve_columns(folder / "curve.csv", ("steps", "return"))
+            if curve is None:
+                continue
+            if stages:
+                starts.append(offset)
+            stages.append((curve["steps"] + offset, curve["return"]))
+            names.append(folder.name)
+            offset += curve["steps"][-1]
+        if stages:
+            item["ppo"] = {
+                "steps": np.concatenate([s for s, _ in stages]),
+                "return": _round_relative(np.concatenate([r for _, r in stages]), 4),
+                "stages": names,
+                "starts": np.array(starts),
+            }
+        for agent in ALL_CURVES_GENERIC:
+            curve = _curve_columns(
+                Path(model_root) / agent / name / "curve.csv", ("steps", "return_median")
+            )
+            if curve is not None:
+                item[agent] = {
+                    "steps": curve["steps"],
+                    "return": _round_relative(curve["return_median"], 4),
+                }
+        if not item:
+            continue
+        means = {r["agent"]: r["summary"]["return"]["mean"] for r in results if r["env"] == task}
+        baseline = next((a for a in ALL_CURVES_BASELINES if means.get(a) is not None), None)
+        if baseline is not None:
+            item["baseline"] = {"agent": baseline, "return": float(means[baseline])}
+        drawn[name] = item
+    return drawn
