@@ -7,7 +7,7 @@ TORCH_SPEC ?= torch==2.13.0
 BIN := $(VENV)/bin
 export MUJOCO_GL ?= egl
 
-.PHONY: install benchmark seed-example test lint
+.PHONY: install benchmark variants seed-example test lint
 
 install: $(VENV)/.installed
 
@@ -20,6 +20,10 @@ $(VENV)/.installed: pyproject.toml
 
 benchmark: install
 	$(BIN)/python scripts/benchmark.py
+
+# PPO on each variant task beside optimal/informed, feedback and the floor (held-out episodes).
+variants: install
+	$(BIN)/python scripts/variant_bars.py --markdown results/variants.md --json results/variants.json
 
 seed-example: install
 	$(BIN)/python scripts/seed_example.py

@@ -46,10 +46,17 @@ MinJerk/PointReach2D-TargetJump-v0:
   train_env_kwargs:
     terminal_weight: 10000.0
 
-# Pushes: the 1-D policy (its commands rescaled to this task's action unit), a critic warm-up,
-# then a fine-tune at training-only weight 3000.
+# Pushes: two stages from scratch (stage 2: critic warm-up, then `lin_1e-4` at weight 3000). The 1-D policy is no start: its law
+# lands only on the states of the plain reach, so cancelling a push (the memory's gain -1)
+# moves its endpoint off (docs/experiments.md).
+PointReach2D-Perturbed-v0-stage1:
+  env_id: MinJerk/PointReach2D-Perturbed-v0
+  n_timesteps: !!float 8e6
+  train_env_kwargs:
+    terminal_weight: 300.0
+
 MinJerk/PointReach2D-Perturbed-v0:
-  init_from: models/PointReach1D-v0
+  init_from: models/PointReach2D-Perturbed-v0-stage1
   critic_warmup: !!float 5e5
   train_env_kwargs:
     terminal_weight: 3000.0
@@ -96,24 +103,46 @@ MinJerk/ArmReach-v0:
   train_env_kwargs:
     terminal_weight: 1000.0
 
-# The target-jump arm's gain actor from scratch (shipped as the comparison for the clone below).
-ArmReach-TargetJump-v0-stage1:
-  env_id: MinJerk/ArmReach-TargetJump-v0
-  n_timesteps: !!float 5e6
-  learning_rate: lin_5e-4
-  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0, state_dependent_std=True, time_features=16, time_scaling=1.0)"
-  train_env_kwargs:
-    terminal_weight: 1000.0
-
-# The arm variants clone the `informed` agent (200 episodes of its commands with noise 0.05),
-# then PPO: a critic warm-up with the actor frozen, a ramp of the learning rate, weight 1000.
-MinJerk/ArmReach-TargetJump-v0: &arm_clone
-  imitate: informed
-  imitate_episodes: 200
+# The arm variants, two stages with no analytic teacher: the target-jump arm's gain actor from
+# scratch (ArmReach-TargetJump-v0-stage1, below), then on each variant a critic warm-up with the
+# actor frozen, a ramp of the learning rate and PPO at the training-only weight 1000.
+MinJerk/ArmReach-TargetJump-v0: &arm_variant
+  init_from: models/ArmReach-TargetJump-v0-stage1
   critic_warmup: !!float 2e5
   lr_warmup: !!float 2e5
   train_env_kwargs:
     terminal_weight: 1000.0
 
 MinJerk/ArmReach-Perturbed-v0:
+  <<: *arm_variant
+
+# The target-jump arm's gain actor from scratch: stage 1 of both arm variants.
+ArmReach-TargetJump-v0-stage1: &arm_gain
+  env_id: MinJerk/ArmReach-TargetJump-v0
+  base: default
+  policy: agents.policies.ArmGainPolicy
+  n_timesteps: !!float 5e6
+  n_envs: 16
+  n_steps: 128
+  batch_size: 512
+  learning_rate: lin_5e-4
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0, state_dependent_std=True, time_features=16, time_scaling=1.0)"
+  train_env_kwargs:
+    terminal_weight: 1000.0
+
+# An experiment, not the `ppo` row: the gain actor cloned from the `informed` agent (200
+# episodes of its commands with noise 0.05), then PPO (a critic warm-up with the actor frozen,
+# a ramp of the learning rate, weight 1000, log_std -5).
+ArmReach-TargetJump-v0-clone: &arm_clone
+  <<: *arm_gain
+  n_timesteps: !!float 1e6
+  learning_rate: lin_5e-5
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0)"
+  imitate: informed
+  imitate_episodes: 200
+  critic_warmup: !!float 2e5
+  lr_warmup: !!float 2e5
+
+ArmReach-Perturbed-v0-clone:
   <<: *arm_clone
+  env_id: MinJerk/ArmReach-Perturbed-v0

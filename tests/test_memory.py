@@ -170,6 +170,7 @@ def test_a_memory_policy_reads_its_blocks_and_globals():
         _policy(JUMP, memory_powers=(3,), memory_globals=-1)
 
 
+@pytest.mark.slow
 def test_a_tiny_memory_run_saves_loads_resumes_and_evaluates(tmp_path):
     """With ``env_wrapper`` the run trains on the features; the ``ppo`` agent keeps the memory
     itself on the raw env (one call per step), resumes, and evaluates on seeded episodes."""

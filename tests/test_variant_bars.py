@@ -38,6 +38,7 @@ def test_every_variant_task_of_the_suite_has_its_bars():
     }
 
 
+@pytest.mark.slow
 def test_the_comparison_runs_every_agent_on_the_same_episodes(tmp_path):
     out = tmp_path / "variants.json"
     assert variant_bars.main(["--env", PUSH, "--episodes", "3", "--json", str(out)]) == 0

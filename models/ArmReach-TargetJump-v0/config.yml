@@ -20,13 +20,12 @@ hyperparams:
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0,
     state_dependent_std=True, time_features=16, time_scaling=1.0)
-  env_id: MinJerk/ArmReach-TargetJump-v0
-  train_env_kwargs:
-    terminal_weight: 1000.0
-  imitate: informed
-  imitate_episodes: 200
+  init_from: models/ArmReach-TargetJump-v0-stage1
   critic_warmup: 200000.0
   lr_warmup: 200000.0
+  train_env_kwargs:
+    terminal_weight: 1000.0
+  env_id: MinJerk/ArmReach-TargetJump-v0
 run:
   eval_freq: 50000
   eval_episodes: 20

@@ -19,7 +19,9 @@ hyperparams:
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0,
-    state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)
+    state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0, memory_powers=(3,),
+    memory_globals=1)
+  env_wrapper: envs.memory.EventFeatures
   env_id: MinJerk/PointReach2D-TargetJump-v0
   train_env_kwargs:
     terminal_weight: 300.0

@@ -19,10 +19,12 @@ hyperparams:
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0,
-    state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)
+    state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0, memory_powers=(3,),
+    memory_globals=1)
+  env_wrapper: envs.memory.EventFeatures
   init_from: models/PointReach2D-TargetJump-v0-stage1
-  critic_warmup: 500000.0
   init_statistics: false
+  critic_warmup: 500000.0
   lr_warmup: 500000.0
   train_env_kwargs:
     terminal_weight: 10000.0
