@@ -41,10 +41,9 @@ MinJerk/PointReach2D-v0: &from_1d
 MinJerk/PointReach3D-v0:
   <<: *from_1d
 
-# The variants' policies read the event memory of envs.memory.EventFeatures (derived from past
-# observations and the policy's own actions): "hedge" (the reach's start direction until the
-# jump is seen) and "jumped" (1 once it is), or "push" (the seen pulse's jerk at the coming
-# step). The gain actor gains the memory blocks as the state (memory_powers: their time-to-go
+# The target-jump policy reads the event memory of envs.memory.EventFeatures (derived from
+# past observations and the policy's own actions): "hedge" (the reach's start direction until
+# the jump is seen) and "jumped" (1 once it is). The gain actor gains the memory blocks as the state (memory_powers: their time-to-go
 # powers) and its clock reads the globals (memory_globals).
 # Stage 2 of two (recipes.yml: from PointReach2D-TargetJump-v0-stage1, a fresh reward scale,
 # critic warm-up, a ramp of the learning rate, training-only weight 10000).
@@ -55,13 +54,14 @@ MinJerk/PointReach2D-TargetJump-v0:
   n_timesteps: !!float 3e6
   learning_rate: lin_1e-3
 
-# Stage 2 of two (recipes.yml: from PointReach2D-Perturbed-v0-stage1, critic warm-up,
-# training-only weight 3000).
+# A fine-tune of the 1-D policy (recipes.yml) at a small rate with 256 copies and batch 8000:
+# 4x fewer, less noisy updates keep the warm-started law.
 MinJerk/PointReach2D-Perturbed-v0:
   <<: *axes
-  env_wrapper: envs.memory.EventFeatures
-  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0, memory_powers=(0,))"
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 1.5e6
+  learning_rate: lin_2e-5
+  n_envs: 256
+  batch_size: 8000
 
 # The arm (MuJoCo, a DummyVecEnv of copies): its observation mixes angles, activations and hand
 # state, so observations are normalised. Stage 2 of two (recipes.yml: from ArmReach-v0-stage1).

@@ -46,17 +46,36 @@ MinJerk/PointReach2D-TargetJump-v0:
   train_env_kwargs:
     terminal_weight: 10000.0
 
-# Pushes: two stages from scratch (stage 2: critic warm-up, then `lin_1e-4` at weight 3000). The 1-D policy is no start: its law
-# lands only on the states of the plain reach, so cancelling a push (the memory's gain -1)
-# moves its endpoint off (docs/experiments.md).
-PointReach2D-Perturbed-v0-stage1:
+# Pushes: the 1-D policy (its commands rescaled to this task's action unit), a critic warm-up,
+# then a fine-tune at training-only weight 3000.
+MinJerk/PointReach2D-Perturbed-v0:
+  init_from: models/PointReach1D-v0
+  critic_warmup: !!float 5e5
+  train_env_kwargs:
+    terminal_weight: 3000.0
+
+# An experiment, not the `ppo` row: pushes with the event memory ("push", the seen pulse's jerk
+# at the coming step), two stages from scratch (docs/experiments.md).
+PointReach2D-Perturbed-v0-memory-stage1:
   env_id: MinJerk/PointReach2D-Perturbed-v0
+  env_wrapper: envs.memory.EventFeatures
+  policy_kwargs: &push_memory "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0, memory_powers=(0,))"
   n_timesteps: !!float 8e6
+  learning_rate: lin_1e-3
+  n_envs: 64
+  batch_size: 2000
   train_env_kwargs:
     terminal_weight: 300.0
 
-MinJerk/PointReach2D-Perturbed-v0:
-  init_from: models/PointReach2D-Perturbed-v0-stage1
+PointReach2D-Perturbed-v0-memory:
+  env_id: MinJerk/PointReach2D-Perturbed-v0
+  env_wrapper: envs.memory.EventFeatures
+  policy_kwargs: *push_memory
+  n_timesteps: !!float 3e6
+  learning_rate: lin_1e-4
+  n_envs: 64
+  batch_size: 2000
+  init_from: runs/PointReach2D-Perturbed-v0-memory-stage1__seed0
   critic_warmup: !!float 5e5
   train_env_kwargs:
     terminal_weight: 3000.0

@@ -28,17 +28,18 @@ SHORT_RUN = (
 )
 
 
-def zoo_arguments(env_id: str, log_folder: Path) -> dict:
+def zoo_arguments(env_id: str, log_folder: Path, with_wrapper: bool = False):
     """What the zoo passes to ``PPO(env=..., **arguments)`` for ``env_id``: its own reading
-    and preprocessing of the block (schedules, normalize, policy class, policy_kwargs, ...)."""
+    and preprocessing of the block (schedules, normalize, policy class, policy_kwargs, ...);
+    with ``with_wrapper`` also the wrapper it puts around every env copy (``env_wrapper``)."""
     from rl_zoo3.exp_manager import ExperimentManager
 
     manager = ExperimentManager(
         argparse.Namespace(), "ppo", env_id, str(log_folder), config=str(ROOT / CONF_FILE)
     )
     hyperparams, _ = manager.read_hyperparameters()
-    arguments, *_ = manager._preprocess_hyperparams(hyperparams)
-    return arguments
+    arguments, wrapper, *_ = manager._preprocess_hyperparams(hyperparams)
+    return (arguments, wrapper) if with_wrapper else arguments
 
 
 @pytest.mark.filterwarnings("ignore:You have specified a mini-batch size")  # one env copy
@@ -53,8 +54,9 @@ def test_ppo_yml_has_one_block_per_env_id_that_the_zoo_builds(tmp_path):
     assert set(table) == {"default", *envs.ENV_IDS}
     for env_id in envs.ENV_IDS:
         assert not set(table[env_id]) & set(training.PROJECT_KEYS), env_id
-        arguments = zoo_arguments(env_id, tmp_path)
-        venv = DummyVecEnv([lambda env_id=env_id: gym.make(env_id)])
+        arguments, wrapper = zoo_arguments(env_id, tmp_path, with_wrapper=True)
+        wrap = wrapper or (lambda env: env)
+        venv = DummyVecEnv([lambda env_id=env_id, wrap=wrap: wrap(gym.make(env_id))])
         try:
             model = PPO(env=venv, device="cpu", **arguments)
         finally:
@@ -94,7 +96,8 @@ AXES_POLICY = (
     "state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)"
 )
 #: Training configurations (what scripts/train.py --env ID [--preset NAME] builds) of presets
-#: of each kind: a stage 1, a warm-started stage 2, a zoo-only recipe, a cloned arm.
+#: of each kind: a stage 1, a warm-started stage 2 with the event memory, a zoo-only recipe, an
+#: arm stage 2.
 FROZEN = {
     "PointReach1D-v0-stage1": {
         **PPO_DEFAULT,
@@ -107,7 +110,8 @@ FROZEN = {
     "MinJerk/PointReach2D-TargetJump-v0": {
         **PPO_DEFAULT,
         "policy": "agents.policies.AxisSharedPolicy",
-        "policy_kwargs": AXES_POLICY,
+        "env_wrapper": "envs.memory.EventFeatures",
+        "policy_kwargs": AXES_POLICY[:-1] + ", memory_powers=(3,), memory_globals=1)",
         "n_timesteps": 3e6,
         "env_id": "MinJerk/PointReach2D-TargetJump-v0",
         "init_from": "models/PointReach2D-TargetJump-v0-stage1",
@@ -135,8 +139,7 @@ FROZEN = {
         "batch_size": 512,
         "learning_rate": "lin_5e-5",
         "env_id": "MinJerk/ArmReach-TargetJump-v0",
-        "imitate": "informed",
-        "imitate_episodes": 200,
+        "init_from": "models/ArmReach-TargetJump-v0-stage1",
         "critic_warmup": 2e5,
         "lr_warmup": 2e5,
         "train_env_kwargs": {"terminal_weight": 1000.0},
