@@ -34,10 +34,11 @@ from typing import Any
 import numpy as np
 
 from agents.controllers import replanning_control
-from agents.point_baselines import episode_starts, jump_solution, reach_direction
+from agents.point_baselines import episode_starts, jump_solution
 from envs import arm_model as am
 from envs.analytic import chain_integrator, min_jerk
 from envs.arm_reach import ArmObservation, ArmReachConfig, decode_observation
+from envs.memory import reach_direction
 
 #: Bandwidth (rad/s) of the joint-space tracking feedback of ``min_jerk``.
 TRACKING_BANDWIDTH = 20.0

@@ -140,3 +140,10 @@ def jump_floor(env_id: str, episodes: int, seed: int, **env_kwargs: Any) -> np.n
     }
     records = baseline_records("optimal", _point_jump_task(), count, seed, kwargs)
     return np.array([r["jerk_ratio"] for r in records])
+
+
+#: variant -> (the floor's name, the function that computes it per episode).
+FLOORS = {
+    "target_jump": ("causal optimum, lands at rest", jump_floor),
+    "perturbation": ("push onset bound", push_onset_floor),
+}

@@ -18,6 +18,8 @@ import numpy as np
 from agents.controllers import discrete_min_derivative_plan, replanning_control
 from envs import checks
 from envs.analytic import chain_integrator, cost_constant
+from envs.memory import DEPARTURE_TOLERANCE, event_window, reach_direction
+from envs.point_config import decode_observation
 from envs.point_reach import PointReachConfig, peak_normalised_input
 from envs.variants import TargetJump
 
@@ -29,12 +31,6 @@ def episode_starts(steps_left: np.ndarray, steps: np.ndarray, episode_start) -> 
         flags = np.asarray(episode_start, dtype=bool)
         first = first | flags[np.arange(len(first)) % len(flags)]
     return first
-
-
-def reach_direction(position_error: np.ndarray) -> np.ndarray:
-    """Unit vector from the start to the target, from the first position error (start - target)."""
-    distance = np.linalg.norm(position_error)
-    return -position_error / distance if distance > 0 else np.zeros_like(position_error)
 
 
 class PointAgent:
@@ -50,11 +46,7 @@ class PointAgent:
 
     def decode(self, observation: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(error (B, n, dim), steps_left (B,), steps (B,)) from observations (B, obs_dim)."""
-        n, dim = self.order, self.dim
-        error = observation[:, : n * dim].astype(np.float64).reshape(-1, n, dim)
-        steps = np.rint(1.0 / observation[:, -1].astype(np.float64)).astype(np.int64)
-        steps_left = np.rint(observation[:, -2].astype(np.float64) * steps).astype(np.int64)
-        return error, steps_left, steps
+        return decode_observation(observation, self.order, self.dim)
 
     def predict(
         self,
@@ -339,9 +331,8 @@ class OptimalAgent(PointAgent):
     name = "optimal"
 
     #: Departure (units of A and D) of the observed error from the predicted one that marks
-    #: a jump or a push: float32 rounding is about 1e-6; a jump by an angle a moves the
-    #: position error by 2 sin(a/2), and a push moves every component.
-    DEPARTURE_TOLERANCE = 1e-4
+    #: a jump or a push (``envs.memory``'s, which keeps the same memory for a policy).
+    DEPARTURE_TOLERANCE = DEPARTURE_TOLERANCE
 
     def __init__(self, config: PointReachConfig):
         super().__init__(config)
@@ -389,15 +380,6 @@ class OptimalAgent(PointAgent):
                 out[i] = -gains[k] @ error[i]
         return out
 
-    @staticmethod
-    def _window(window, steps: int, earliest: int, delay: int) -> tuple[int, int]:
-        """Steps at which an event drawn in ``window`` (fractions of D) can first be seen.
-
-        ``reset`` draws the event's step as max(earliest, round(f N)), f in the window; it
-        shows ``delay`` steps later (a jump at once, a push after its first step).
-        """
-        return max(earliest, round(window[0] * steps)) + delay, round(window[1] * steps) + delay
-
     def _tracked_input(self, i: int, error: np.ndarray, k: int, steps: int, first: bool):
         """Input of row ``i`` at step ``k``, from what the row has seen since its episode began.
 
@@ -423,7 +405,7 @@ class OptimalAgent(PointAgent):
             tolerance = self.DEPARTURE_TOLERANCE
             cfg = self.config
             if cfg.perturbation and not memory.seen:
-                lo, hi = self._window(cfg.perturbation.window, steps, 0, 1)
+                lo, hi = event_window(cfg.perturbation.window, steps, 0, 1)
                 # A jump moves only the position error; a push's first step moves them all.
                 if lo <= k <= hi and np.abs(departure[-1]).max() > tolerance:
                     first_step = gamma @ departure / (gamma @ gamma)
@@ -431,7 +413,7 @@ class OptimalAgent(PointAgent):
                     memory.seen = True
                     departure = departure - np.outer(gamma, first_step)
             if cfg.target_jump and not memory.jumped:
-                lo, hi = self._window(cfg.target_jump.window, steps, 1, 0)
+                lo, hi = event_window(cfg.target_jump.window, steps, 1, 0)
                 if lo <= k <= hi and np.abs(departure[0]).max() > tolerance:
                     memory.jumped = True
         push = memory.pushes.pop(0) if memory.pushes else np.zeros(self.dim)

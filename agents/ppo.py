@@ -39,9 +39,7 @@ from agents.paths import (
     latest_checkpoint,
 )
 from agents.zoo_format import parse_normalize, resolve_wrapper
-
-#: The one observation wrapper the agent applies itself (``env_wrapper`` of a run).
-EVENT_FEATURES = "envs.memory.EventFeatures"
+from envs.memory import EventFeatures, PointEventMemory
 
 
 def default_model_dir(env_id: str) -> Path:
@@ -179,18 +177,19 @@ class PPOAgent:
         env_wrapper: Any = None,
     ):
         wrapper = resolve_wrapper(env_wrapper)
-        if wrapper is not None and wrapper[0] != EVENT_FEATURES:
+        if wrapper not in (None, EventFeatures):
             raise ValueError(
-                f"agent 'ppo' applies env_wrapper {EVENT_FEATURES} itself, not {wrapper[0]!r}: "
-                "evaluate that policy on the wrapped env with its own model.predict"
+                f"agent 'ppo' applies env_wrapper envs.memory.EventFeatures itself, not "
+                f"{env_wrapper!r}: evaluate that policy on the wrapped env with its own "
+                "model.predict"
             )
         self.memory_config = None
         if wrapper is not None:
             import gymnasium as gym
 
-            import envs  # noqa: F401
-
-            self.memory_config = gym.make(env_id, **dict(env_kwargs or {})).unwrapped.config
+            probe = gym.make(env_id, **dict(env_kwargs or {}))
+            self.memory_config = probe.unwrapped.config
+            probe.close()
         self.memory = None
         self.model = model
         self.normalizer = normalizer if getattr(normalizer, "norm_obs", False) else None
@@ -302,8 +301,6 @@ class PPOAgent:
 
     def _with_memory(self, observation: np.ndarray) -> np.ndarray:
         """The batch (B, obs) with the event features of its rows' episodes so far."""
-        from envs.memory import PointEventMemory
-
         if self.memory is None or self.memory.rows != len(observation):
             self.memory = PointEventMemory(self.memory_config, len(observation))
         return self.memory.augment(observation, self.memory.observe(observation))

@@ -48,11 +48,11 @@ def make_vec_env(
     wrapper = resolve_wrapper(env_wrapper)
     from agents.vec_env import VEC_WRAPPERS
 
-    if has_native_vector_env(env_id) and (wrapper is None or wrapper[0] in VEC_WRAPPERS):
+    if has_native_vector_env(env_id) and (wrapper is None or wrapper in VEC_WRAPPERS):
         from agents.vec_env import make_sb3_vec_env
 
         venv = make_sb3_vec_env(env_id, num_envs, seed=seed, env_kwargs=dict(env_kwargs or {}))
-        return venv if wrapper is None else VEC_WRAPPERS[wrapper[0]](venv)
+        return venv if wrapper is None else VEC_WRAPPERS[wrapper](venv)
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 
     from agents.vec_env import InfoDummyVecEnv
@@ -66,7 +66,7 @@ def make_vec_env(
         seed=seed,
         env_kwargs=kwargs,
         vec_env_cls=InfoDummyVecEnv,
-        wrapper_class=None if wrapper is None else wrapper[1],
+        wrapper_class=wrapper,
     )
 
 

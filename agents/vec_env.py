@@ -23,6 +23,7 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
+from envs.memory import EventFeatures, PointEventMemory
 from envs.reaching import LazyDict
 
 
@@ -208,8 +209,6 @@ class VecEventFeatures(VecEnvWrapper):
     """
 
     def __init__(self, venv: VecEnv, config: Any = None):
-        from envs.memory import PointEventMemory
-
         if config is None:
             config = venv.get_attr("config", [0])[0]
         self.memory = PointEventMemory(config, venv.num_envs)
@@ -236,7 +235,5 @@ class VecEventFeatures(VecEnvWrapper):
         return self.memory.augment(obs, self.memory.observe(obs)), rewards, dones, infos
 
 
-#: The VecEnv twin of a Gymnasium wrapper, applied to a native batched env at once.
-VEC_WRAPPERS: dict[str, Callable[[VecEnv], VecEnv]] = {
-    "envs.memory.EventFeatures": VecEventFeatures,
-}
+#: The VecEnv twin of a Gymnasium wrapper class, applied to a native batched env at once.
+VEC_WRAPPERS: dict[type, Callable[[VecEnv], VecEnv]] = {EventFeatures: VecEventFeatures}

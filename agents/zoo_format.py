@@ -50,18 +50,23 @@ def parse_policy_kwargs(value: Any) -> dict[str, Any]:
     return value
 
 
+def _import_class(key: str, path: str) -> Any:
+    """The object a dotted ``path`` names (``module.Class``); ValueError naming ``key``."""
+    import importlib
+
+    module_name, _, class_name = path.rpartition(".")
+    try:
+        return getattr(importlib.import_module(module_name), class_name)
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"{key} {path!r} is not an importable class: {error}") from None
+
+
 def resolve_policy(value: Any) -> Any:
     """Zoo's ``policy``: an SB3 name (``MlpPolicy``) or a dotted path to a policy class
     (``agents.policies.AxisSharedPolicy``), imported here."""
     if not isinstance(value, str) or "." not in value:
         return value
-    import importlib
-
-    module_name, _, class_name = value.rpartition(".")
-    try:
-        return getattr(importlib.import_module(module_name), class_name)
-    except (ImportError, AttributeError) as error:
-        raise ValueError(f"policy {value!r} is not an importable class: {error}") from None
+    return _import_class("policy", value)
 
 
 def parse_normalize(value: Any) -> dict[str, Any] | None:
@@ -77,11 +82,9 @@ def parse_normalize(value: Any) -> dict[str, Any] | None:
     return dict(value)
 
 
-def resolve_wrapper(env_wrapper: Any) -> tuple[str, type] | None:
-    """(dotted path, class) of a block's ``env_wrapper`` (rl-baselines3-zoo's key: a dotted
-    path to a Gymnasium wrapper class, or a list of one); None for none. ValueError names it."""
-    import importlib
-
+def resolve_wrapper(env_wrapper: Any) -> type | None:
+    """The Gymnasium wrapper class of a block's ``env_wrapper`` (rl-baselines3-zoo's key: a
+    dotted path to the class, or a list of one); None for none. ValueError names the key."""
     import gymnasium as gym
 
     if env_wrapper is None:
@@ -93,11 +96,7 @@ def resolve_wrapper(env_wrapper: Any) -> tuple[str, type] | None:
             f"env_wrapper must be the dotted path of a gymnasium.Wrapper class (e.g. "
             f"envs.memory.EventFeatures), got {env_wrapper!r}"
         )
-    module, _, name = env_wrapper.rpartition(".")
-    try:
-        cls = getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError) as error:
-        raise ValueError(f"env_wrapper {env_wrapper!r} does not import: {error}") from None
+    cls = _import_class("env_wrapper", env_wrapper)
     if not (isinstance(cls, type) and issubclass(cls, gym.Wrapper)):
         raise ValueError(f"env_wrapper {env_wrapper!r} is not a gymnasium.Wrapper class")
-    return env_wrapper, cls
+    return cls

@@ -39,16 +39,16 @@ Importing this module imports neither torch nor MuJoCo.
 
 from __future__ import annotations
 
-from math import factorial
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from envs.point_config import PointReachConfig, peak_normalised_input
+from envs.analytic import chain_integrator
+from envs.point_config import PointReachConfig, decode_observation, peak_normalised_input
 
-__all__ = ["EventFeatures", "PointEventMemory", "event_layout"]
+__all__ = ["EventFeatures", "PointEventMemory", "event_layout", "event_window", "reach_direction"]
 
 #: Departure (units of A and D) of the observed error from the predicted one that marks an
 #: event: float32 rounding is about 1e-6; a jump by an angle a moves the position error by
@@ -84,9 +84,11 @@ def event_layout(config: PointReachConfig) -> tuple[tuple[str, ...], tuple[str, 
     return tuple(blocks), tuple(globals_)
 
 
-def _window(window, steps: np.ndarray, earliest: int, delay: int) -> tuple[np.ndarray, np.ndarray]:
-    """Steps (B,) at which an event drawn in ``window`` (fractions of D) can first be seen:
-    the env draws its step as max(earliest, round(f N)); it shows ``delay`` steps later."""
+def event_window(window, steps, earliest: int, delay: int):
+    """(first, last) step at which an event drawn in ``window`` (fractions of D) can first be
+    seen, for movements of ``steps`` control steps (an int or (B,)): the env draws its step as
+    max(earliest, round(f N)); it shows ``delay`` steps later (a jump at once, a push after its
+    first step)."""
     lo = np.maximum(earliest, np.round(window[0] * steps)) + delay
     return lo, np.round(window[1] * steps) + delay
 
@@ -122,6 +124,7 @@ class PointEventMemory:
         self.seen = np.zeros(rows, dtype=bool)
         self.push_start = np.zeros(rows, dtype=np.int64)
         self.first_push = np.zeros((rows, dim))
+        self._chains: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     @property
     def size(self) -> int:
@@ -136,29 +139,23 @@ class PointEventMemory:
             if name == "hedge":
                 out += [1.0] * self.dim
             else:
-                cfg = self.config
-                worst = np.abs(cfg.pulse_profile).max() * cfg.duration_range[1] ** 3
-                worst /= cfg.amplitude_range[0] * self.input_per_action
+                worst = self.config.pulse_input_bound() / self.input_per_action
                 out += [worst * 1.5 + 1.0] * self.dim
         out += [1.0] * len(self.globals)
         return np.asarray(out, dtype=np.float64)
 
     def _decode(self, observation: np.ndarray):
-        n, dim = self.order, self.dim
-        observation = np.asarray(observation, dtype=np.float64)
-        error = observation[:, : n * dim].reshape(-1, n, dim)
-        steps = np.rint(1.0 / observation[:, -1]).astype(np.int64)
-        steps_left = np.rint(observation[:, -2] * steps).astype(np.int64)
+        error, steps_left, steps = decode_observation(observation, self.order, self.dim)
         return error, steps - steps_left, steps, steps_left == steps
 
     def _chain(self, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Phi (B, n, n) and Gamma (B, n) of one step of 1/steps (``envs.analytic``'s chain)."""
-        n = self.order
-        h = 1.0 / steps.astype(np.float64)
-        power = np.arange(n)[None, :] - np.arange(n)[:, None]  # j - i
-        table = np.array([1.0 / factorial(max(p, 0)) for p in power.ravel()]).reshape(n, n)
-        phi = np.where(power >= 0, h[:, None, None] ** np.maximum(power, 0) * table, 0.0)
-        gamma = np.stack([h ** (n - i) / factorial(n - i) for i in range(n)], axis=1)
+        """Phi (B, n, n) and Gamma (B, n) of one step of 1/steps per row
+        (``envs.analytic.chain_integrator``, kept per episode length)."""
+        for count in np.unique(steps):
+            if count not in self._chains:
+                self._chains[count] = chain_integrator(self.order, 1.0 / count)
+        phi = np.stack([self._chains[count][0] for count in steps])
+        gamma = np.stack([self._chains[count][1] for count in steps])
         return phi, gamma
 
     def observe(self, observation: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
@@ -172,8 +169,8 @@ class PointEventMemory:
         cfg = self.config
         follows = self.valid[rows] & (self.k[rows] == k - 1) & ~first
         departure = np.zeros_like(error)
+        phi, gamma = self._chain(steps)
         if follows.any():
-            phi, gamma = self._chain(steps)
             total = self.input[rows] + self.push[rows]
             predicted = np.einsum("bij,bjd->bid", phi, self.error[rows])
             predicted += gamma[:, :, None] * total[:, None, :]
@@ -189,19 +186,18 @@ class PointEventMemory:
         self.jumped[rows[gap]] = self.seen[rows[gap]] = True
         self.first_push[rows[gap]] = 0.0
         if cfg.perturbation:
-            lo, hi = _window(cfg.perturbation.window, steps, 0, 1)
+            lo, hi = event_window(cfg.perturbation.window, steps, 0, 1)
             moved = np.abs(departure[:, -1]).max(axis=1) > DEPARTURE_TOLERANCE
             new = follows & ~self.seen[rows] & (lo <= k) & (k <= hi) & moved
             if new.any():
-                _, gamma = self._chain(steps[new])
-                first_step = np.einsum("bi,bid->bd", gamma, departure[new])
-                first_step /= np.einsum("bi,bi->b", gamma, gamma)[:, None]
+                first_step = np.einsum("bi,bid->bd", gamma[new], departure[new])
+                first_step /= np.einsum("bi,bi->b", gamma[new], gamma[new])[:, None]
                 self.first_push[rows[new]] = first_step
                 self.push_start[rows[new]] = k[new]
                 self.seen[rows[new]] = True
-                departure[new] -= gamma[:, :, None] * first_step[:, None, :]
+                departure[new] -= gamma[new][:, :, None] * first_step[:, None, :]
         if cfg.target_jump:
-            lo, hi = _window(cfg.target_jump.window, steps, 1, 0)
+            lo, hi = event_window(cfg.target_jump.window, steps, 1, 0)
             moved = np.abs(departure[:, 0]).max(axis=1) > DEPARTURE_TOLERANCE
             self.jumped[rows[follows & ~self.jumped[rows] & (lo <= k) & (k <= hi) & moved]] = True
         push = np.zeros((len(rows), self.dim))

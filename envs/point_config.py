@@ -22,6 +22,7 @@ __all__ = [
     "POINT_MASS",
     "START_RANGE",
     "PointReachConfig",
+    "decode_observation",
     "peak_normalised_input",
 ]
 
@@ -115,6 +116,13 @@ class PointReachConfig(KeywordConfig):
         slope = pulse.force / (POINT_MASS * pulse.ramp)
         return np.concatenate([np.full(ramp, slope), np.zeros(hold), np.full(ramp, -slope)])
 
+    def pulse_input_bound(self) -> float:
+        """The largest jerk the pulse adds in units of A and D (the pulse's slope, scaled for
+        the longest and shortest movement): its inputs satisfy |w| <= W."""
+        pulse = self.perturbation
+        slope = pulse.force / (POINT_MASS * pulse.ramp)
+        return slope * self.duration_range[1] ** 3 / self.amplitude_range[0]
+
     def observation_bounds(self) -> np.ndarray:
         """Finite bounds on |e_k| (dimensionless state error) that no action sequence can leave.
 
@@ -124,16 +132,22 @@ class PointReachConfig(KeywordConfig):
         n = self.cost_order
         drive = self.action_scale * peak_normalised_input(n)
         if self.perturbation:
-            worst = (
-                self.perturbation.force
-                / (POINT_MASS * self.perturbation.ramp)
-                * self.duration_range[1] ** 3
-                / self.amplitude_range[0]
-            )
-            drive += worst
+            drive += self.pulse_input_bound()
         start_error = 3.0 if self.target_jump else 1.0
         bounds = [start_error + drive / factorial(n)]
         bounds += [drive / factorial(n - k) for k in range(1, n)]
         for k in range(n):  # E_0 carried into higher derivatives adds nothing (rest start)
             bounds[k] = bounds[k] * 1.5 + 1.0  # margin for round-off and float32
         return np.asarray(bounds)
+
+
+def decode_observation(
+    observation: np.ndarray, order: int, dim: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(error (B, n, dim), steps_left (B,), steps (B,)) of point-mass observations (B, obs):
+    the state error blocks in units of A and D, and the clock read back as step counts."""
+    observation = np.asarray(observation)
+    error = observation[:, : order * dim].astype(np.float64).reshape(-1, order, dim)
+    steps = np.rint(1.0 / observation[:, -1].astype(np.float64)).astype(np.int64)
+    steps_left = np.rint(observation[:, -2].astype(np.float64) * steps).astype(np.int64)
+    return error, steps_left, steps

@@ -24,15 +24,10 @@ import numpy as np
 
 import envs  # noqa: F401
 from agents import cli as _cli
-from agents.floors import jump_floor, push_onset_floor
+from agents.floors import FLOORS
 from agents.io import atomic_write_json
 from envs.tasks import TASKS as SUITE
 
-#: variant -> (the floor's name, the function that computes it per episode).
-FLOORS = {
-    "target_jump": ("causal optimum, lands at rest", jump_floor),
-    "perturbation": ("push onset bound", push_onset_floor),
-}
 #: (env id, floor, function): each task of the suite with a variant that has a floor, by
 #: variant (in :data:`FLOORS` order), then in table order.
 TASKS = tuple(

@@ -171,23 +171,30 @@ def _feedback_comparison(
     }
 
 
-def summarise_seeds(model_dirs: Sequence[str | os.PathLike], episodes: int = 100) -> dict:
-    """Mean and 95% interval (t, n-1 dof) of the bar metrics over several training seeds."""
+#: Two-sided 97.5% quantiles of Student's t by degrees of freedom (1.96 beyond).
+T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571}
+
+
+def interval95(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and half-width of the 95% interval over seeds (Student's t, n - 1 degrees of
+    freedom; nan for one value)."""
     from statistics import mean, stdev
 
-    t975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571}
+    m = mean(values)
+    if len(values) < 2:
+        return m, float("nan")
+    return m, T975.get(len(values) - 1, 1.96) * stdev(values) / math.sqrt(len(values))
+
+
+def summarise_seeds(model_dirs: Sequence[str | os.PathLike], episodes: int = 100) -> dict:
+    """Mean and 95% interval (t, n-1 dof) of the bar metrics over several training seeds."""
     rows = [_seed_row(model_dir, episodes) for model_dir in model_dirs]
     out: dict[str, Any] = {"runs": [str(d) for d in model_dirs], "metrics": {}}
     for key, value in rows[0].items():
         if not isinstance(value, (int, float)) or value is None:
             continue
         values = [float(r[key]) for r in rows if isinstance(r.get(key), (int, float))]
-        m = mean(values)
-        half = (
-            t975.get(len(values) - 1, 1.96) * stdev(values) / math.sqrt(len(values))
-            if len(values) > 1
-            else float("nan")
-        )
+        m, half = interval95(values)
         out["metrics"][key] = {"mean": m, "ci95": half, "values": values}
     return out
 

@@ -25,9 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from agents.floors import jump_floor, push_onset_floor
+from agents.floors import FLOORS
 from agents.rollouts import baseline_records, run_episodes
-from agents.training.bars import BENCHMARK_SEED, summarise
+from agents.training.bars import BENCHMARK_SEED, interval95, summarise
 from envs import checks
 from envs.tasks import task_spec
 
@@ -41,29 +41,13 @@ VARIANT_BARS = {
     ("arm", "target_jump"): (1.25, 0.95, 0.005),
     ("arm", "perturbation"): (1.25, 0.95, 0.005),
 }
-FLOORS = {"target_jump": jump_floor, "perturbation": push_onset_floor}
-#: Two-sided 97.5% quantiles of Student's t by degrees of freedom.
-T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571}
+#: The medians (and means) of an agent's episodes that the comparison reports.
+ROW_KEYS = ("jerk_ratio", "jerk_ratio_mean", "success", "endpoint_error", "endpoint_error_rel")
 
 
 def _row(records: Sequence[dict]) -> dict[str, float]:
     summary = summarise(records)
-    return {
-        "jerk_ratio": float(np.median([r["jerk_ratio"] for r in records])),
-        "jerk_ratio_mean": float(np.mean([r["jerk_ratio"] for r in records])),
-        "success": float(summary["success"]),
-        "endpoint_error": float(np.median([r["endpoint_error"] for r in records])),
-        "endpoint_error_rel": float(summary["endpoint_error_rel"]),
-    }
-
-
-def _interval(values: Sequence[float]) -> tuple[float, float]:
-    """Mean and half-width of the 95% interval (nan for one value)."""
-    mean = float(np.mean(values))
-    if len(values) < 2:
-        return mean, float("nan")
-    half = T975.get(len(values) - 1, 1.96) * float(np.std(values, ddof=1)) / math.sqrt(len(values))
-    return mean, half
+    return {key: summary[key] for key in ROW_KEYS}
 
 
 def variant_comparison(
@@ -93,7 +77,7 @@ def variant_comparison(
         name: _row(baseline_records(name, env_id, episodes, seed))
         for name in (reference, "feedback")
     }
-    floor = FLOORS[keys[0][1]](env_id, episodes, seed)
+    floor = FLOORS[keys[0][1]][1](env_id, episodes, seed)
     rows["floor"] = {"jerk_ratio": float(np.median(floor)), "jerk_ratio_mean": float(floor.mean())}
     runs = []
     for folder in model_dirs:
@@ -114,7 +98,7 @@ def variant_comparison(
     if most_error is not None:
         checks_.append(("endpoint_error_m", [r["endpoint_error"] for r in runs], most_error, False))
     for name, values, limit, at_least in checks_:
-        mean, half = _interval(values)
+        mean, half = interval95(values)
         bars[name] = {
             "values": values,
             "mean": mean,
@@ -141,9 +125,9 @@ def variant_table(results: Sequence[dict[str, Any]]) -> str:
     ]
     for result in results:
         ppo = result["ppo"]
-        jerk = _interval([r["jerk_ratio"] for r in ppo])
-        success = _interval([r["success"] for r in ppo])
-        error = _interval([r["endpoint_error"] for r in ppo])
+        jerk = interval95([r["jerk_ratio"] for r in ppo])
+        success = interval95([r["success"] for r in ppo])
+        error = interval95([r["endpoint_error"] for r in ppo])
         seeds = f" ({len(ppo)} seeds)" if len(ppo) > 1 else ""
         cell = (
             f"{_pm(jerk, '.3f')} ({_pm((100 * success[0], 100 * success[1]), '.0f')}%, "
