@@ -222,7 +222,13 @@ class PointEventMemory:
     def act(self, action: np.ndarray, rows: np.ndarray | None = None) -> None:
         """Record the actions (B, dim) given to the rows at the step last observed."""
         rows = np.arange(self.rows) if rows is None else np.asarray(rows, dtype=np.int64)
-        action = np.asarray(action, dtype=np.float64).reshape(len(rows), self.dim)
+        action = np.asarray(action, dtype=np.float64)
+        if action.size != len(rows) * self.dim:
+            raise ValueError(
+                f"action must hold {self.dim} values for each of {len(rows)} rows, got shape "
+                f"{action.shape}"
+            )
+        action = action.reshape(len(rows), self.dim)
         self.input[rows] = np.clip(action, -1.0, 1.0) * self.input_per_action
 
     def augment(self, observation: np.ndarray, features: np.ndarray) -> np.ndarray:

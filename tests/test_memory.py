@@ -113,6 +113,8 @@ def test_a_plain_task_or_another_family_is_refused():
         EventFeatures(gym.make("CartPole-v1"))
     with pytest.raises(ValueError, match="rows"):
         PointEventMemory(gym.make(JUMP).unwrapped.config, 0)
+    with pytest.raises(ValueError, match="action must hold 2 values"):
+        PointEventMemory(gym.make(JUMP).unwrapped.config, 3).act(np.zeros((3, 3)))
     with pytest.raises(ValueError, match="env_wrapper"):
         make_vec_env(JUMP, 2, env_wrapper="no_such_module.Wrapper")
 
