@@ -1,4 +1,5 @@
-"""Baseline agents of the arm tasks: ``min_jerk``, ``feedback``, ``informed`` and ``zero``.
+"""Baseline agents of the arm tasks: ``min_jerk``, ``feedback``, ``informed``, ``zero`` and
+``min_torque_change``.
 
 They drive the real arm from observations and the model file alone (never the environment's
 state). Each control step follows one pipeline (docs/science.md#minimum-jerk-movement,
@@ -38,6 +39,7 @@ from agents.point_baselines import episode_starts, jump_solution
 from envs import arm_model as am
 from envs.analytic import chain_integrator, min_jerk
 from envs.arm_reach import ArmObservation, ArmReachConfig, decode_observation
+from envs.costs import arm_torque_change_plan
 from envs.memory import reach_direction
 
 #: Bandwidth (rad/s) of the joint-space tracking feedback of ``min_jerk``.
@@ -181,6 +183,32 @@ class MinJerkAgent(ArmAgent):
             )[0]
             out[i] = plan["act"][min(k + 1, last)] + feedback / self.max_torque
         return out
+
+
+class MinTorqueChangeAgent(MinJerkAgent):
+    """Uno, Kawato & Suzuki's (1989) reach: the least torque change, planned once, tracked.
+
+    At an episode's first step it solves the minimum torque-change reach of the arm's model
+    from the observed posture to the observed target over the episode's duration
+    (``envs.hypotheses.arm_torque_change_optimum``: a direct transcription, about 0.3 s, kept
+    per reach), and plays its joint path and torques back with :class:`MinJerkAgent`'s
+    tracking. It applies to the torque-change tasks, whose cost it minimises.
+    """
+
+    name = "min_torque_change"
+
+    def plan(self, q: np.ndarray, hand_error: np.ndarray, steps: int) -> dict[str, np.ndarray]:
+        start = am.forward_kinematics(q)
+        optimum = arm_torque_change_plan(
+            q, start - hand_error, steps * self.step, steps, self.damping
+        )
+        rows = steps + self.config.hold_steps + 2
+        joints = np.zeros((3, rows, 2))
+        joints[:, : steps + 1] = optimum.joints
+        joints[0, steps + 1 :] = optimum.joints[0, -1]  # at rest on the target
+        torque = np.zeros((rows, 2))
+        torque[: steps + 1] = optimum.torque
+        return {"q": joints[0], "qd": joints[1], "act": torque / self.max_torque}
 
 
 class FeedbackAgent(ArmAgent):

@@ -17,7 +17,8 @@ import numpy as np
 
 from agents.controllers import discrete_min_derivative_plan, replanning_control
 from envs import checks
-from envs.analytic import chain_integrator, cost_constant
+from envs.analytic import chain_integrator, cost_constant, reachability_matrix
+from envs.costs import variance_step_weights
 from envs.memory import DEPARTURE_TOLERANCE, event_window, reach_direction
 from envs.point_config import decode_observation
 from envs.point_reach import PointReachConfig, peak_normalised_input
@@ -131,17 +132,73 @@ class MinJerkAgent(PointAgent):
         return out
 
 
-def _riccati(order: int, steps: int, cost_weight: float, terminal_weight: float):
-    """The backward Riccati recursion of :func:`lq_solution`: (gains (N, n), P (N + 1, n, n))."""
+class MinVarianceAgent(MinJerkAgent):
+    """Harris & Wolpert's (1998) open-loop plan: the least endpoint variance, played back.
+
+    From the first observation it plans the N held inputs that land at rest on the target
+    (mean) with the least variance under signal-dependent noise summed over the end and the
+    task's ``variance_hold`` (the closed form of :func:`min_variance_plan`; from rest it is
+    ``envs.hypotheses.min_variance_optimum``), and plays them back without feedback: what the
+    hypothesis predicts the movement to be. The environment's noise then spreads its endpoint
+    as the closed form predicts (tests/test_costs.py). It applies to the variance tasks.
+    """
+
+    name = "min_variance"
+
+    def normalised_input(self, observation, episode_start):
+        error, steps_left, steps = self.decode(observation)
+        out = np.zeros((observation.shape[0], self.dim))
+        first = episode_starts(steps_left, steps, episode_start)
+        hold = self.config.variance_hold_steps
+        for i in range(observation.shape[0]):
+            if first[i] or i not in self._plans or len(self._plans[i]) != steps[i]:
+                self._plans[i] = min_variance_plan(self.order, error[i], int(steps[i]), hold)
+            k = int(steps[i] - steps_left[i])
+            out[i] = self._plans[i][min(k, steps[i] - 1)]
+        return out
+
+
+def min_variance_plan(order: int, error: np.ndarray, steps: int, hold_steps: int) -> np.ndarray:
+    """The least-variance inputs (N, dim) from the state error ``error`` (n, dim) to rest on
+    the target, in units of A and D: u = W^-1 G^T (G W^-1 G^T)^-1 (-Phi^N e) per coordinate,
+    G the reachability matrix and W the variance weights (``envs.hypotheses``)."""
+    from envs.hypotheses import variance_weights
+
+    step = 1.0 / steps
+    phi, _ = chain_integrator(order, step)
+    reach = reachability_matrix(order, step, steps)
+    spread = reach / variance_weights(order, step, steps, hold_steps)
+    gap = -np.linalg.matrix_power(phi, steps) @ error
+    return spread.T @ np.linalg.solve(spread @ reach.T, gap)
+
+
+def _riccati(
+    order: int,
+    steps: int,
+    cost_weight: float,
+    terminal_weight: float,
+    hold_steps: int | None = None,
+    noise: float = 0.0,
+):
+    """The backward Riccati recursion of :func:`lq_solution`: (gains (N, n), P (N + 1, n, n)).
+
+    ``hold_steps`` None scores the input's square (the jerk cost); an integer scores the
+    endpoint variance over that hold (``envs.costs.variance_step_weights``). ``noise`` k
+    makes the input u applied as u (1 + k eps): its expected cost adds k^2 u^2 Gamma^T P Gamma.
+    """
     phi, gamma = chain_integrator(order, 1.0 / steps)
-    r = cost_weight / (steps * cost_constant(order))
+    if hold_steps is None:
+        r = np.full(steps, cost_weight / (steps * cost_constant(order)))
+    else:
+        r = cost_weight * variance_step_weights(order, steps, hold_steps)
+    spread = 1.0 + noise * noise
     p = terminal_weight * np.eye(order)
     gains = np.zeros((steps, order))
     values = np.zeros((steps + 1, order, order))
     values[steps] = p
     for k in range(steps - 1, -1, -1):
         pg = p @ gamma
-        denominator = r + gamma @ pg
+        denominator = r[k] + spread * (gamma @ pg)
         gain = (pg @ phi) / denominator if denominator > 0 else np.zeros(order)
         gains[k] = gain
         closed = phi - np.outer(gamma, gain)
@@ -152,15 +209,27 @@ def _riccati(order: int, steps: int, cost_weight: float, terminal_weight: float)
 
 
 @lru_cache(maxsize=256)
-def lq_solution(order: int, steps: int, cost_weight: float, terminal_weight: float):
+def lq_solution(
+    order: int,
+    steps: int,
+    cost_weight: float,
+    terminal_weight: float,
+    hold_steps: int | None = None,
+    noise: float = 0.0,
+):
     """Finite-horizon LQ optimum of the point-mass reward, in units of A and D (per coordinate).
 
     Minimises sum_k cost_weight * u_k^2 (1/N) / C_n + terminal_weight * |e_N|^2 for the chain
     e_{k+1} = Phi e_k + Gamma u_k with step 1/N (Riccati recursion backwards from
     P_N = terminal_weight * I). Returns (gains (N, n), P_0 (n, n)): u_k = -gains[k] e_k and the
     least cost from e_0 is e_0^T P_0 e_0.
+
+    The variance tasks (``hold_steps`` an integer) score cost_weight * q_k u_k^2 instead, q_k
+    of ``envs.costs.variance_step_weights``; with command noise k (``noise``) each input is
+    applied as u (1 + k eps) and the law minimises the expected cost (the LQ regulator with
+    control-dependent noise: the certainty-equivalent law is not optimal there).
     """
-    gains, values = _riccati(order, steps, cost_weight, terminal_weight)
+    gains, values = _riccati(order, steps, cost_weight, terminal_weight, hold_steps, noise)
     p = values[0].copy()
     gains.setflags(write=False)
     p.setflags(write=False)
@@ -271,14 +340,15 @@ def optimal_action_gains(config: PointReachConfig, steps: int) -> np.ndarray:
     ``sum_j gains[k, j] e^(j)`` (before clipping), with e^(j) the observation's error blocks;
     the same layout as ``AxisSharedPolicy.gain_schedule``.
     """
-    weights = config.weights
-    gains, _ = lq_solution(
-        config.cost_order,
-        checks.integer("steps", steps, 1),
-        weights.cost_weight,
-        weights.terminal_weight,
-    )
+    gains, _ = lq_solution(config.cost_order, checks.integer("steps", steps, 1), *lq_costs(config))
     return -np.asarray(gains) / (config.action_scale * peak_normalised_input(config.cost_order))
+
+
+def lq_costs(config: PointReachConfig) -> tuple[float, float, int | None, float]:
+    """:func:`lq_solution`'s arguments after ``(order, steps)`` for ``config``'s reward."""
+    weights = config.weights
+    hold = config.variance_hold_steps if config.cost == "variance" else None
+    return weights.cost_weight, weights.terminal_weight, hold, float(config.command_noise)
 
 
 @dataclass
@@ -345,8 +415,7 @@ class OptimalAgent(PointAgent):
             self._pulse_shape = profile / profile[0]
 
     def _solution(self, steps: int):
-        weights = self.config.weights
-        return lq_solution(self.order, int(steps), weights.cost_weight, weights.terminal_weight)
+        return lq_solution(self.order, int(steps), *lq_costs(self.config))
 
     def _jump_solution(self, steps: int):
         """:func:`jump_solution` of this task, kept per episode length (it runs every step)."""
@@ -451,4 +520,7 @@ class OptimalAgent(PointAgent):
         return shaping - lq_cost
 
 
-POINT_AGENTS = {cls.name: cls for cls in (MinJerkAgent, FeedbackAgent, OptimalAgent, ZeroAgent)}
+POINT_AGENTS = {
+    cls.name: cls
+    for cls in (MinJerkAgent, FeedbackAgent, OptimalAgent, ZeroAgent, MinVarianceAgent)
+}

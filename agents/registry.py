@@ -200,6 +200,20 @@ _BUILTIN = (
         arm=_ARM + "MinJerkAgent",
     ),
     AgentSpec(
+        "min_variance",
+        lambda task, config: task.family == "point" and config.cost == "variance",
+        ByFamily({"point": _POINT + "MinVarianceAgent"}),
+        "tab:brown",
+        "point mass: open-loop least endpoint variance (Harris & Wolpert), variance tasks",
+    ),
+    AgentSpec(
+        "min_torque_change",
+        lambda task, config: task.family == "arm" and config.cost == "torque_change",
+        ByFamily({"arm": _ARM + "MinTorqueChangeAgent"}),
+        "tab:pink",
+        "arm: least torque change (Uno et al.), tracked, torque-change tasks",
+    ),
+    AgentSpec(
         "ppo",
         lambda task, config: True,
         _build_ppo,

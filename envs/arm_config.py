@@ -9,7 +9,7 @@ turn a recorded episode into ``info["metrics"]`` and ``info["trajectory"]``. The
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache, partial
 from typing import Any, ClassVar, NamedTuple
@@ -19,6 +19,7 @@ import numpy as np
 from envs import arm_model as am
 from envs import checks
 from envs.analytic import peak_to_mean_speed_ratio
+from envs.costs import COSTS, check_cost
 from envs.metrics import metric_keys, movement_metrics
 from envs.reaching import (
     MAX_STEPS,
@@ -146,6 +147,7 @@ class ArmReachConfig(KeywordConfig):
     target_jump: TargetJump | None = None
     perturbation: ForcePulse | None = None
     amplitude_scale: float = fixed(AMPLITUDE_SCALE)
+    cost: str = COSTS["arm"][0]
 
     def __post_init__(self) -> None:
         h = checks.positive("control_step", self.control_step)
@@ -198,6 +200,12 @@ class ArmReachConfig(KeywordConfig):
         if self.perturbation:
             self.perturbation.check_fits(dlo, "duration_range")
         checks.positive("amplitude_scale", self.amplitude_scale)
+        check_cost(self.cost, "arm")
+        if self.cost != "jerk" and (self.target_jump or self.perturbation):
+            raise ValueError(
+                "cost must be 'jerk' with target_jump or perturbation (the variants' optima "
+                "and floors are the jerk cost's)"
+            )
 
     # ---- derived quantities --------------------------------------------------------------
 
@@ -402,7 +410,11 @@ def decode_observation(config: ArmReachConfig, observation) -> ArmObservation:
 
 def episode_metric_keys(config: ArmReachConfig) -> tuple[str, ...]:
     """The keys of ``info["metrics"]`` for ``config``."""
-    return metric_keys(3) + ("clipped_actions", "unstable") + variant_metric_keys(config)
+    return (
+        metric_keys(3)
+        + ("clipped_actions", "unstable", "torque_change_cost", "torque_change_ratio")
+        + variant_metric_keys(config)
+    )
 
 
 def episode_metrics(
@@ -414,6 +426,7 @@ def episode_metrics(
     cost: float,
     returns: float,
     extra: dict[str, float],
+    torque_change: tuple[float, Callable[[], float]],
 ) -> dict[str, float]:
     amplitude = float(np.linalg.norm(target - start))
     values = movement_metrics(
@@ -431,6 +444,9 @@ def episode_metrics(
     )
     out = {key: value[0].item() for key, value in values.items()}
     out.update(extra)
+    total, norm = torque_change
+    out["torque_change_cost"] = float(total)
+    out["torque_change_ratio"] = float(total / norm())
     return out
 
 
@@ -443,17 +459,30 @@ def arm_metrics(
     duration: float,
     totals: tuple[float, float, int, bool],
     event_steps: dict[str, int],
+    torque_change: tuple[float, Callable[[], float]],
 ) -> EpisodeMetrics:
     """``info["metrics"]`` of an arm episode (lazy): :func:`episode_metrics` of its
-    ``trajectory``, with the (cost, return, clipped actions, unstable) ``totals`` and the step
-    of each variant's event (``event_steps[switch]``) for the variants' metrics."""
+    ``trajectory``, with the (cost, return, clipped actions, unstable) ``totals``, the step
+    of each variant's event (``event_steps[switch]``) for the variants' metrics, and the
+    episode's torque change (N^2 m^2/s) with a function that gives its optimum."""
     cost, returns, clipped, unstable = totals
     extra = {"clipped_actions": float(clipped), "unstable": float(unstable)}
     extra.update(variant_metrics(config, event_steps, config.control_step))
     extra = {key: float(value) for key, value in extra.items()}
     return EpisodeMetrics(
         episode_metric_keys(config),
-        partial(episode_metrics, config, trajectory, start, target, duration, cost, returns, extra),
+        partial(
+            episode_metrics,
+            config,
+            trajectory,
+            start,
+            target,
+            duration,
+            cost,
+            returns,
+            extra,
+            torque_change,
+        ),
     )
 
 

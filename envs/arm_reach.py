@@ -17,7 +17,7 @@ on Linux and when ``MUJOCO_GL`` is unset, :func:`select_gl_backend` sets ``MUJOC
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from functools import partial
 from typing import Any
 
@@ -69,6 +69,7 @@ from envs.arm_render import (  # noqa: F401  (offscreen_renderer, select_gl_back
     offscreen_renderer,
     select_gl_backend,
 )
+from envs.costs import arm_torque_change_norm, filter_torque_change_factor
 from envs.reaching import (  # noqa: F401  (MAX_STEPS: re-exported)
     MAX_STEPS,
     SPEED_TOLERANCE,
@@ -186,18 +187,20 @@ class ArmReachEnv(HorizonSpec, gym.Env):
     - ``reward_progress = progress_weight * (Phi(s') - Phi(s))`` with
       ``Phi = -|hand - target| / A`` and ``Phi = 0`` from t = D on: potential-based shaping,
       which adds the constant ``progress_weight`` to every return and keeps the optimal policy.
-    ``info`` carries the three terms, the raw cost of the step ``jerk_cost`` (m^2/s^5),
-    ``clipped_actions`` and ``unstable``. At the last step ``info["metrics"]`` holds the
-    episode's metrics (:func:`envs.metrics.movement_metrics` of the hand sampled at the control
-    steps: ``jerk_cost``, ``jerk_ratio``, ``endpoint_error``, ``terminal_speed``, ``success``,
-    ``movement_time``, ``peak_speed``, ``peak_speed_ratio``, ``max_path_deviation``, ``ldlj``,
-    ``sparc``, ``amplitude``, ``duration``, ``return``, plus ``clipped_actions``, ``unstable``
-    and, in the variants, ``jump_time`` or ``perturbation_time`` (s)), a dict of Python floats
+    ``info`` carries the three terms, the raw costs of the step ``jerk_cost`` (m^2/s^5) and
+    ``torque_change_cost`` (N^2 m^2/s), ``clipped_actions`` and ``unstable``. At the last step
+    ``info["metrics"]`` holds the episode's metrics (:func:`envs.metrics.movement_metrics` of
+    the hand sampled at the control steps: ``jerk_cost``, ``jerk_ratio``, ``endpoint_error``,
+    ``terminal_speed``, ``success``, ``movement_time``, ``peak_speed``, ``peak_speed_ratio``,
+    ``max_path_deviation``, ``ldlj``, ``sparc``, ``amplitude``, ``duration``, ``return``, plus
+    ``clipped_actions``, ``unstable``, ``torque_change_cost`` and ``torque_change_ratio`` (over
+    the episode's least torque change, solved when first read, about 0.3 s per reach) and, in
+    the variants, ``jump_time`` or ``perturbation_time`` (s)), a dict of Python floats
     (JSON-serialisable), and ``info["trajectory"]``, a dict of arrays (``t``, ``pos``, ``vel``,
-    ``acc``, ``jerk``: the mean jerk over each control step, ``target``; hand, per control
-    step; ``max_steps + 1`` rows, NaN after the episode's end); both are computed when first
-    read (:class:`envs.reaching.LazyDict`). ``success`` means an
-    endpoint error <= ``position_tolerance`` (5 mm) and a terminal speed <= 5% of 1.875 A/D.
+    ``acc``, ``jerk``: the mean jerk over each control step, ``target``; hand, per control step;
+    ``max_steps + 1`` rows, NaN after the episode's end); both are computed when first read
+    (:class:`envs.reaching.LazyDict`). ``success`` means an endpoint error <=
+    ``position_tolerance`` (5 mm) and a terminal speed <= 5% of 1.875 A/D.
 
     ## Starting State
     At rest (zero velocity and activation) in the start posture. By default the target is one
@@ -250,6 +253,11 @@ class ArmReachEnv(HorizonSpec, gym.Env):
       over ``perturbation_ramp=0.02`` s, holds ``perturbation_hold=0.03`` s and ramps down
       (70 ms in all), from a control step drawn in ``perturbation_window=(0.1, 0.5)`` (fractions
       of D); ``info["metrics"]["perturbation_time"]`` (s) says when. Its jerk counts in the cost.
+    - ``cost='jerk'``: what the cost term scores: ``'jerk'`` (the hand's jerk, above) or
+      ``'torque_change'``: ``reward_torque_change = -cost_weight * (integral of
+      |d tau / dt|^2 over the step) / TC*``, the joint torques' rate of change (Uno, Kawato &
+      Suzuki 1989; exact for the activation filter) over the least torque change TC* of the
+      episode's reach (``envs.costs``, docs/hypotheses.md). Needs no jump or pulse.
     - ``render_mode=None``: ``"rgb_array"`` (headless, MuJoCo's renderer) or ``"human"`` (MuJoCo's
       viewer; needs a display). The frame shows the arm, the target and the hand's path so far.
     - ``width=640``, ``height=480``: frame size (pixels) of ``rgb_array``, at most 640 x 480.
@@ -290,6 +298,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         perturbation_window: tuple[float, float] = (0.1, 0.5),
         perturbation_ramp: float = 0.02,
         perturbation_hold: float = 0.03,
+        cost: str = "jerk",
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -343,6 +352,17 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             cfg.steps_for(cfg.duration_range[1]),
         )
         self._trajectory_rows = cfg.max_steps + 1
+        # Torque change of a control step: sum_i gain_i (ctrl_i - act_i)^2 (envs.costs).
+        tau = self.model.actuator_dynprm[:, 0]
+        peak = am.max_torque(self.model)
+        self._tc_gains = tuple(
+            float(t * t * filter_torque_change_factor(c, cfg.control_step))
+            for t, c in zip(peak, tau)
+        )
+        self._scores_torque_change = cfg.cost == "torque_change"
+        joints = self.model.jnt_dofadr
+        self._damping = float(self.model.dof_damping[joints].mean())
+        self._cost_term = f"reward_{cfg.cost}" if self._scores_torque_change else _JERK_TERM
 
     def _initialize_simulation(self) -> None:
         """MuJoCo's model and data, the views into them that a step reads, the physics path."""
@@ -412,6 +432,9 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         if self._needs_reset:
             raise RuntimeError("call reset() before step(); the episode has ended")
         u0, u1, clipped = self._apply_action(action)
+        e0, e1 = self._activation
+        g0, g1 = self._tc_gains
+        torque_change = g0 * (u0 - e0) ** 2 + g1 * (u1 - e1) ** 2
         forces = self._pulse_forces.get(self._k)
         if self._toggle_constraints:
             self._update_constraints(forces is not None)
@@ -438,7 +461,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
                     break
         if not stable:
             obs = np.clip(np.nan_to_num(np.asarray(obs), nan=0.0), self._low, self._high).tolist()
-        reward, info = self._reward(obs, squares, stable, k)
+        reward, info = self._reward(obs, squares, torque_change, stable, k)
         info["clipped_actions"] = clipped
         info["unstable"] = not stable
         if clipped:
@@ -569,22 +592,30 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         return observation, (px, py, vx, vy, ax, ay, jx, jy, tx, ty)
 
     def _reward(
-        self, obs: list[float], squares: float, stable: bool, k: int
+        self, obs: list[float], squares: float, torque_change: float, stable: bool, k: int
     ) -> tuple[float, dict[str, Any]]:
-        """The step's reward and an info of its three terms and its jerk cost (m^2/s^5).
+        """The step's reward and an info of its three terms and its jerk (m^2/s^5) and
+        torque-change (N^2 m^2/s) costs.
 
         ``squares`` is the step's sum of squared acceleration differences; only a finite cost
-        counts, in the movement window only. The terminal term scores ``obs`` at t = D, or
-        at the step in the movement that went unstable. Adds the reward to the return.
+        counts, in the movement window only; ``torque_change`` is the step's torque change.
+        The terminal term scores ``obs`` at t = D, or at the step in the movement that went
+        unstable. Adds the reward to the return.
         """
         steps = self._steps
         moving = k <= steps
         step_cost = squares / self._h if moving and squares < math.inf else 0.0
         self._cost += step_cost
+        if not moving:
+            torque_change = 0.0
+        self._torque_change += torque_change
         ex = obs[_HAND_X]
         ey = obs[_HAND_Y]
         potential = -math.sqrt(ex * ex + ey * ey) if k < steps and stable else 0.0
-        reward_jerk = -self._cost_weight * step_cost / self._cost_norm
+        if self._scores_torque_change:
+            reward_cost = -self._cost_weight * torque_change / self._tc_norm
+        else:
+            reward_cost = -self._cost_weight * step_cost / self._cost_norm
         reward_progress = self._progress_weight * (potential - self._potential)
         self._potential = potential
         if k == steps or (moving and not stable):
@@ -595,13 +626,14 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             )
         else:
             reward_terminal = 0.0
-        reward = step_reward(reward_jerk, reward_terminal, reward_progress)
+        reward = step_reward(reward_cost, reward_terminal, reward_progress)
         self._return += reward
         return reward, {
-            _JERK_TERM: reward_jerk,
+            self._cost_term: reward_cost,
             "reward_terminal": reward_terminal,
             "reward_progress": reward_progress,
             "jerk_cost": step_cost,
+            "torque_change_cost": torque_change,
         }
 
     def _end_episode(self, info: dict[str, Any], stable: bool) -> None:
@@ -633,6 +665,9 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         else:
             target = start + offset
         amplitude = self._set_reach(start, target, steps)
+        self._reach_angles = tuple(float(a) for a in start_angles)
+        self._reach_target = tuple(target.tolist())
+        self._tc_norm = self._torque_change_norm()() if self._scores_torque_change else math.nan
         if cfg.target_jump or cfg.perturbation:
             self._draw_variants(Draws(u), start, target, steps, bool(options))
         self._reset_simulation(start_angles)
@@ -694,6 +729,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         self._needs_reset = False
         self._k = 0
         self._cost = 0.0
+        self._torque_change = 0.0
         self._return = 0.0
         self._clipped = 0
         self._potential = -1.0
@@ -737,6 +773,20 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             self._duration,
             (self._cost, self._return, self._clipped, not stable),
             events,
+            (self._torque_change, self._torque_change_norm()),
+        )
+
+    def _torque_change_norm(self) -> Callable[[], float]:
+        """A function of nothing that gives the least torque change (N^2 m^2/s) of this
+        episode's reach (before any jump): ``envs.costs.arm_torque_change_norm``, solved when
+        first called (metrics are lazy) and kept per reach."""
+        return partial(
+            arm_torque_change_norm,
+            self._reach_angles,
+            self._reach_target,
+            self._duration,
+            self._steps,
+            self._damping,
         )
 
     # ---- rendering ---------------------------------------------------------------------------

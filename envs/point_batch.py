@@ -16,6 +16,7 @@ import numpy as np
 
 from envs import checks
 from envs.analytic import chain_integrator, derivative_name
+from envs.costs import NOISE_CLIP, unit_min_variance, variance_step_weights
 from envs.metrics import metric_keys, movement_metrics
 from envs.point_config import PointReachConfig, peak_normalised_input
 from envs.reaching import (
@@ -44,8 +45,12 @@ def episode_metrics(
     returns: np.ndarray,
     clipped: np.ndarray,
     event_steps: dict[str, np.ndarray],
+    variance: np.ndarray,
 ) -> dict[str, np.ndarray]:
-    """Metrics of E finished episodes from their recorded states (E, T, dim), NaN padded."""
+    """Metrics of E finished episodes from their recorded states (E, T, dim), NaN padded.
+
+    ``variance`` is each episode's endpoint variance over its optimum (``variance_ratio``).
+    """
     h = config.control_step
     columns = np.arange(pos.shape[1])[None, :]
     t = np.where(columns <= steps[:, None], columns * h, np.nan)
@@ -66,13 +71,30 @@ def episode_metrics(
         returns=returns,
     )
     result["clipped_actions"] = np.asarray(clipped, dtype=np.float64)
+    variance = np.asarray(variance, dtype=np.float64)
+    result["variance_ratio"] = variance
+    result["variance_cost"] = variance * variance_norm(config, amplitude, steps)
     result.update(variant_metrics(config, event_steps, h))
     return result
 
 
+def variance_norm(config: PointReachConfig, amplitude, steps) -> np.ndarray:
+    """The least endpoint variance (m^2) of reaches of ``amplitude`` (m) over ``steps``
+    control steps under the task's command noise k: k^2 A^2 V_1 (``envs.costs``; 0 if k = 0).
+    """
+    n, hold = config.cost_order, config.variance_hold_steps
+    steps = np.atleast_1d(np.asarray(steps, dtype=np.int64))
+    unit = np.array([unit_min_variance(n, int(s), hold) for s in steps])
+    return config.command_noise**2 * np.asarray(amplitude) ** 2 * unit
+
+
 def episode_metric_keys(config: PointReachConfig) -> tuple[str, ...]:
     """The keys of :func:`episode_metrics` (and of ``info["metrics"]``) for ``config``."""
-    return metric_keys(config.cost_order) + ("clipped_actions",) + variant_metric_keys(config)
+    return (
+        metric_keys(config.cost_order)
+        + ("clipped_actions", "variance_cost", "variance_ratio")
+        + variant_metric_keys(config)
+    )
 
 
 def _metrics_values(arguments, scatter: tuple[np.ndarray, int] | None) -> dict[str, Any]:
@@ -116,7 +138,7 @@ def point_metrics(
 
 def single_episode_arguments(config, trajectory, target, summary) -> tuple:
     """:func:`episode_metrics` arguments for one episode of the single environment."""
-    steps, start, cost, returns, clipped, event_steps = summary
+    steps, start, cost, returns, clipped, event_steps, variance = summary
     return (
         config,
         np.array([steps]),
@@ -128,6 +150,7 @@ def single_episode_arguments(config, trajectory, target, summary) -> tuple:
         np.array([returns]),
         np.array([clipped]),
         {switch: np.array([step]) for switch, step in event_steps.items()},
+        np.array([variance]),
     )
 
 
@@ -195,8 +218,11 @@ class PointReachBatch:
         self.order, self.dim = n, dim
         self.phi, self.gamma = chain_integrator(n, config.control_step)
         self.peak_input = peak_normalised_input(n)
-        self.cost_name = derivative_name(n)
-        self.term_names = reward_term_names(n)
+        #: What the cost term scores: the derivative's name, or the configuration's cost.
+        self.cost_name = derivative_name(n) if config.cost == "jerk" else config.cost
+        self.term_names = (f"reward_{self.cost_name}",) + reward_term_names(n)[1:]
+        self.scores_variance = config.cost == "variance"
+        self.noise_scale = config.command_noise
         self.pulse = config.pulse_profile if config.perturbation else np.zeros(0)
         max_steps = config.steps_for(config.duration_range[1])
         self.max_steps = max_steps
@@ -227,6 +253,13 @@ class PointReachBatch:
         self.cost = np.zeros(copies)
         self.returns = np.zeros(copies)
         self.clipped = np.zeros(copies, dtype=np.int64)
+        #: Per copy: the endpoint variance over its optimum so far, the weights q_j of its
+        #: steps (``envs.costs.variance_step_weights``) times (D^n / A)^2, and the
+        #: standard normal draws of its command noise (steps, dim), when there is noise.
+        self.variance = np.zeros(copies)
+        self.variance_norm = np.zeros(copies)  # m^2: the least variance (0 without noise)
+        self.variance_weights = np.zeros((copies, max_steps))
+        self.noise = np.zeros((copies, max_steps, dim)) if self.noise_scale > 0 else None
         self._rows = np.arange(copies)
         if record:
             # Position and velocity after every step, what the episode metrics need.
@@ -234,8 +267,19 @@ class PointReachBatch:
 
     # ---- episodes --------------------------------------------------------------------------
 
-    def reset(self, index: np.ndarray, uniforms: np.ndarray, options: dict | None = None) -> None:
-        """Start new episodes in copies ``index`` from their uniform draws (len(index), K)."""
+    def reset(
+        self,
+        index: np.ndarray,
+        uniforms: np.ndarray,
+        options: dict | None = None,
+        noise: np.ndarray | None = None,
+    ) -> None:
+        """Start new episodes in copies ``index`` from their uniform draws (len(index), K).
+
+        With command noise, ``noise`` holds each copy's standard normal draws
+        (len(index), max_steps, dim) (:meth:`draw_noise`): the command u of step j is applied
+        as u (1 + k eps_j), eps clipped to +-``NOISE_CLIP``.
+        """
         cfg, dim = self.config, self.dim
         draws = Draws(uniforms)
         self.draws = draws  # of the copies ``index``: what a subclass's variant draws from
@@ -287,9 +331,28 @@ class PointReachBatch:
         self.target_scaled[index] = self.target[index] * self.scale[0, index]
         self.cost_coef[index] = -cfg.weights.cost_weight * cfg.control_step / self.cost_norm[index]
         self.inv_steps[index] = 1.0 / steps
+        self.variance[index] = 0.0
+        hold = cfg.variance_hold_steps
+        weights = np.zeros((count, self.max_steps))
+        for row, n_steps in enumerate(np.broadcast_to(steps, (count,))):
+            weights[row, :n_steps] = variance_step_weights(self.order, int(n_steps), hold)
+        weights *= ((duration**self.order / amplitude) ** 2)[:, None]
+        self.variance_weights[index] = weights
+        self.variance_norm[index] = variance_norm(cfg, amplitude, steps)
+        if self.noise is not None:
+            if noise is None:
+                raise ValueError("noise must hold the episodes' draws when command_noise > 0")
+            self.noise[index] = np.clip(noise, -NOISE_CLIP, NOISE_CLIP)
         if self.record:
             # No need to clear the rows: metrics read each episode up to its own length.
             self.recorded[index, 0] = self.state[:2, index].transpose(1, 0, 2)
+
+    def draw_noise(self, rng: np.random.Generator) -> np.ndarray | None:
+        """One episode's standard normal noise draws (max_steps, dim) from ``rng``, drawn
+        after its uniforms; None without command noise (nothing is drawn)."""
+        if self.noise is None:
+            return None
+        return rng.standard_normal((self.max_steps, self.dim))
 
     def _apply_options(self, options, start, target, steps, count):
         cfg = self.config
@@ -364,6 +427,13 @@ class PointReachBatch:
             n_clipped = np.count_nonzero(clipped != action, axis=1)
         jerk = clipped * self.input_scale[:, None]
         k = self.step_index
+        squared_command = np.einsum("bd,bd->b", jerk, jerk)
+        variance = self.variance_weights[self._rows, np.minimum(k, self.max_steps - 1)]
+        variance = variance * squared_command
+        self.variance += variance
+        if self.noise is not None:
+            eps = self.noise[self._rows, np.minimum(k, self.max_steps - 1)]
+            jerk = jerk * (1.0 + self.noise_scale * eps)
         if self.config.perturbation:
             jerk = self._pushed(jerk, k)
         # [Phi | Gamma] applied to (state; input) in one einsum (a BLAS matmul on these small
@@ -389,7 +459,11 @@ class PointReachBatch:
         error[0] -= self.target_scaled
         distance = np.sqrt(np.einsum("bd,bd->b", error[0], error[0]))
         potential = np.where(done, 0.0, -distance)
-        reward_cost = squared_input * self.cost_coef
+        if self.scores_variance:
+            reward_cost = -weights.cost_weight * variance
+            step_cost = variance * self.variance_norm
+        else:
+            reward_cost = squared_input * self.cost_coef
         reward_progress = weights.progress_weight * (potential - self.potential)
         self.potential = potential
         if done.any():
@@ -472,5 +546,6 @@ class PointReachBatch:
             self.returns[index],
             self.clipped[index],
             {switch: steps[index] for switch, steps in self.event_steps.items()},
+            self.variance[index],
         )
         return point_metrics(self.config, arguments, (np.asarray(index), self.copies))

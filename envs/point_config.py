@@ -10,6 +10,7 @@ import numpy as np
 
 from envs import checks
 from envs.analytic import min_derivative_shape
+from envs.costs import COSTS, NOISE_CLIP, VARIANCE_HOLD, check_cost
 from envs.reaching import MAX_STEPS, RewardWeights, control_steps
 from envs.task_config import KeywordConfig
 from envs.variants import ForcePulse, TargetJump
@@ -50,6 +51,9 @@ class PointReachConfig(KeywordConfig):
 
     ``target_jump`` and ``perturbation`` hold the task's variants (or None);
     :meth:`from_kwargs` builds the configuration from the environment's flat keywords.
+    ``cost`` is what the cost term scores (``envs.costs``: ``"jerk"``, the ``cost_order``-th
+    derivative, or ``"variance"``, the endpoint variance over ``variance_hold`` s after the
+    movement); ``command_noise`` is k of the signal-dependent noise on the command.
     """
 
     WEIGHTS: ClassVar[RewardWeights] = RewardWeights(terminal_weight=1000.0)
@@ -65,6 +69,9 @@ class PointReachConfig(KeywordConfig):
     weights: RewardWeights = WEIGHTS
     target_jump: TargetJump | None = None
     perturbation: ForcePulse | None = None
+    cost: str = COSTS["point"][0]
+    command_noise: float = 0.0
+    variance_hold: float = VARIANCE_HOLD
 
     def __post_init__(self) -> None:
         checks.integer("dim", self.dim, 1, 3)
@@ -97,6 +104,21 @@ class PointReachConfig(KeywordConfig):
                     raise ValueError(f"{name} must be a whole number of control steps ({h} s)")
             for duration in (dlo, dhi):
                 pulse.check_fits(duration, "duration_range")
+        check_cost(self.cost, "point")
+        noise = checks.nonnegative("command_noise", self.command_noise)
+        if noise > 0.1:
+            raise ValueError(f"command_noise must be in [0, 0.1], got {self.command_noise}")
+        if (noise > 0 or self.cost != "jerk") and (self.target_jump or self.perturbation):
+            raise ValueError(
+                "command_noise must be 0 and cost 'jerk' with target_jump or perturbation (the "
+                "events are read off noiseless inputs, and their optima are the jerk cost's)"
+            )
+        hold = checks.nonnegative("variance_hold", self.variance_hold) / self.control_step
+        if abs(hold - round(hold)) > 1e-9 * max(1.0, hold) or hold > MAX_STEPS:
+            raise ValueError(
+                f"variance_hold must be a whole number of control steps ({self.control_step} s),"
+                f" at most {MAX_STEPS}, got {self.variance_hold}"
+            )
 
     def steps_for(self, duration: float, name: str = "duration") -> int:
         """Number of control steps of a movement of ``duration`` s (a whole number >= order)."""
@@ -106,6 +128,11 @@ class PointReachConfig(KeywordConfig):
     def max_steps(self) -> int:
         """Control steps of the longest episode (``duration_range`` max): the horizon."""
         return self.steps_for(self.duration_range[1])
+
+    @property
+    def variance_hold_steps(self) -> int:
+        """H: the control steps of the hold over which the endpoint variance is summed."""
+        return round(self.variance_hold / self.control_step)
 
     @property
     def pulse_profile(self) -> np.ndarray:
@@ -126,11 +153,13 @@ class PointReachConfig(KeywordConfig):
     def observation_bounds(self) -> np.ndarray:
         """Finite bounds on |e_k| (dimensionless state error) that no action sequence can leave.
 
-        In units of A and D, |u| <= U = action_scale * peak and the pulse adds at most W, so
+        In units of A and D, |u| <= U = action_scale * peak (times 1 + ``NOISE_CLIP`` k with
+        command noise) and the pulse adds at most W, so
         |e_k(t)| <= E_k + (U + W) / (n - k)! over t <= 1, with E_0 = 1 (3 after a jump).
         """
         n = self.cost_order
         drive = self.action_scale * peak_normalised_input(n)
+        drive *= 1.0 + NOISE_CLIP * self.command_noise
         if self.perturbation:
             drive += self.pulse_input_bound()
         start_error = 3.0 if self.target_jump else 1.0

@@ -72,7 +72,12 @@ class PointReachEnv(HorizonSpec, gym.Env):
 
     ## Rewards
     ``reward = reward_<cost> + reward_terminal + reward_progress`` (``reward_jerk`` for jerk):
-    - ``reward_jerk = -cost_weight * |u|^2 h / (C_n A^2 / D^(2n-1))``, every step;
+    - ``reward_jerk = -cost_weight * |u|^2 h / (C_n A^2 / D^(2n-1))``, every step; with
+      ``cost="variance"`` instead ``reward_variance = -cost_weight * w_j |u_j|^2 / V*``: the
+      endpoint variance that command noise of standard deviation k |u| would add
+      (Harris & Wolpert 1998; w_j sums it over the end and ``variance_hold`` s after it) over
+      its least value V* for the episode's reach (``envs.costs``, docs/hypotheses.md), with u
+      the commanded input (before noise and pushes);
     - ``reward_terminal = -terminal_weight * sum_k |x^(k) - target^(k)|^2 (D^k/A)^2``, last step;
     - ``reward_progress = progress_weight * (Phi(s') - Phi(s))`` with ``Phi = -|x - target|/A`` and
       ``Phi = 0`` once the episode ends: potential-based shaping, which adds the constant
@@ -81,7 +86,9 @@ class PointReachEnv(HorizonSpec, gym.Env):
     (``jerk_cost``, m^2/s^5) and ``clipped_actions``; at the last step ``info["metrics"]``
     (``jerk_cost``, ``jerk_ratio``, ``endpoint_error``, ``terminal_speed``, ``success``,
     ``movement_time``, ``peak_speed``, ``peak_speed_ratio``, ``max_path_deviation``, ``ldlj``,
-    ``sparc``, ``amplitude``, ``duration``, ``return``, ``clipped_actions``; for other orders
+    ``sparc``, ``amplitude``, ``duration``, ``return``, ``clipped_actions``,
+    ``variance_cost`` (m^2: k^2 sum_j w_j |u_j|^2, 0 without noise) and ``variance_ratio``
+    (over its optimum, whatever k; scored in every task); for other orders
     ``snap_cost``/``snap_ratio`` etc.), a dict of Python floats (JSON-serialisable), and
     ``info["trajectory"]``, a dict of arrays (:class:`EpisodeTrajectory`); both are computed
     when first read (:class:`envs.reaching.LazyDict`). ``success`` means an endpoint error
@@ -142,6 +149,13 @@ class PointReachEnv(HorizonSpec, gym.Env):
       holding ``perturbation_hold=0.03`` s and ramping down, starting at a step drawn in
       ``perturbation_window=(0.1, 0.5)`` (fractions of D); ``info["metrics"]["perturbation_time"]``
       (s) says when. The pulse's jerk counts in the cost. Needs cost_order 3.
+    - ``cost='jerk'``: what the cost term scores: ``"jerk"`` (the ``cost_order``-th
+      derivative) or ``'variance'`` (see Rewards).
+    - ``command_noise=0.0``: k in [0, 0.1]: the command u of each step is applied as
+      u (1 + k eps), eps standard normal per coordinate and step (clipped to +-8), drawn at
+      reset after the episode's draws from ``self.np_random``. Needs no jump or pulse.
+    - ``variance_hold=0.5``: the hold H (s, whole control steps) after D over which the
+      variance is summed (the command is 0 there).
     - ``render_mode=None``: ``None``, ``"rgb_array"`` or ``"human"`` (see Rendering).
     - ``width=256``, ``height=256``: frame size (pixels), 16..4096 each.
     - ``**extra``: the keywords of a subclass's own variants (its ``config_class``'s
@@ -178,6 +192,9 @@ class PointReachEnv(HorizonSpec, gym.Env):
         perturbation_window: tuple[float, float] = (0.1, 0.5),
         perturbation_ramp: float = 0.02,
         perturbation_hold: float = 0.03,
+        cost: str = "jerk",
+        command_noise: float = 0.0,
+        variance_hold: float = 0.5,
         render_mode: str | None = None,
         width: int = 256,
         height: int = 256,
@@ -222,6 +239,8 @@ class PointReachEnv(HorizonSpec, gym.Env):
         self._terminal_weight = weights.terminal_weight
         self._progress_weight = weights.progress_weight
         self._term_names = self._batch.term_names
+        self._scores_variance = self._batch.scores_variance
+        self._noise_scale = self.config.command_noise
         self._cost_key = f"{self._batch.cost_name}_cost"
         self._trajectory_rows = self.config.max_steps + 1
         self._metric_keys = episode_metric_keys(self.config)
@@ -275,6 +294,11 @@ class PointReachEnv(HorizonSpec, gym.Env):
             raise RuntimeError("call reset() before step(); the episode has ended")
         jerk, clipped = self._input(action)
         k = self._k
+        variance = self._variance_weights[k] * math.fsum(u * u for u in jerk)
+        self._variance += variance
+        if self._noise is not None:
+            scale = self._noise_scale
+            jerk = [u * (1.0 + scale * e) for u, e in zip(jerk, self._noise[k])]
         if self._pulse_step >= 0:
             offset = k - self._pulse_step
             if 0 <= offset < len(self._pulse):
@@ -302,7 +326,11 @@ class PointReachEnv(HorizonSpec, gym.Env):
         for r in range(1, n):
             sr = scales[r]
             errors += [zd[r] * sr for zd in z]
-        reward_cost = squared_input * self._cost_coef
+        if self._scores_variance:
+            reward_cost = -self._cost_weight * variance
+            step_cost = variance * self._variance_norm
+        else:
+            reward_cost = squared_input * self._cost_coef
         reward_progress = self._progress_weight * (potential - self._potential)
         self._potential = potential
         reward_terminal = -self._terminal_weight * math.hypot(*errors) ** 2 if done else 0.0
@@ -384,12 +412,15 @@ class PointReachEnv(HorizonSpec, gym.Env):
             self._return,
             self._clipped,
             {switch: int(steps[0]) for switch, steps in self._batch.event_steps.items()},
+            self._variance,
         )
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         batch = self._batch
-        batch.reset(self._index, draw_uniforms(self.np_random)[None, :], options)
+        uniforms = draw_uniforms(self.np_random)[None, :]
+        noise = batch.draw_noise(self.np_random)
+        batch.reset(self._index, uniforms, options, None if noise is None else noise[None])
         self._needs_reset = False
         # Load the episode into the scalar state of step().
         self._z = [tuple(column) for column in batch.state[:, 0].T.tolist()]
@@ -405,6 +436,10 @@ class PointReachEnv(HorizonSpec, gym.Env):
         self._jump_target = batch.jump_target[0].tolist()
         self._pulse_step = int(batch.pulse_step[0]) if self.config.perturbation else -1
         self._pulse_direction = batch.pulse_direction[0].tolist()
+        self._variance_weights = batch.variance_weights[0].tolist()
+        self._variance_norm = float(batch.variance_norm[0])
+        self._noise = None if batch.noise is None else batch.noise[0].tolist()
+        self._variance = 0.0
         self._k = 0
         self._cost = 0.0
         self._return = 0.0

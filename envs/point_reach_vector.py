@@ -114,14 +114,18 @@ class PointReachVectorEnv(HorizonSpec, VectorEnv):
         return self._batch.observation(), {}
 
     def _reset_copies(self, index: np.ndarray, options: dict[str, Any] | None = None) -> None:
-        self._batch.reset(index, self._draws(index), options)
+        uniforms, noise = self._draws(index)
+        self._batch.reset(index, uniforms, options, noise)
 
-    def _draws(self, index: np.ndarray) -> np.ndarray:
-        """Each copy's block of uniforms, from its own generator (as the single env draws)."""
+    def _draws(self, index: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Each copy's block of uniforms and its command noise's draws (None without noise),
+        from its own generator (as the single env draws them)."""
         uniforms = np.empty((len(index), DRAWS_PER_EPISODE))
+        noise = []
         for row, i in enumerate(index):
             self._rngs[i].random(out=uniforms[row])
-        return uniforms
+            noise.append(self._batch.draw_noise(self._rngs[i]))
+        return uniforms, (None if noise[0] is None else np.stack(noise))
 
     def step(self, actions):
         if not self._has_reset:
@@ -135,12 +139,12 @@ class PointReachVectorEnv(HorizonSpec, VectorEnv):
             # before the batched step (which moves them one harmless step) and again after.
             restarting = np.flatnonzero(self._ended)
             restart_draws = self._draws(restarting)
-            batch.reset(restarting, restart_draws)
+            batch.reset(restarting, restart_draws[0], None, restart_draws[1])
             actions = actions.copy()
             actions[restarting] = 0.0
         obs, reward, done, terms = batch.step(actions)
         if restarting is not None:
-            batch.reset(restarting, restart_draws)
+            batch.reset(restarting, restart_draws[0], None, restart_draws[1])
             obs[restarting] = batch.observation(restarting)
             reward[restarting] = 0.0
             done[restarting] = False

@@ -155,6 +155,13 @@ _ARM_BARS = (
     Bar("success", 0.90, at_least=True),
     Bar("jerk_ratio", 1.5),
 )
+#: The tasks of the competing costs (``envs.costs``): the cost's own ratio and success.
+_TORQUE_CHANGE_BARS = (
+    Bar("endpoint_error", 0.005, name="endpoint_error_m"),
+    Bar("success", 0.90, at_least=True),
+    Bar("torque_change_ratio", 1.5),
+)
+_VARIANCE_BARS = (Bar("success", 0.90, at_least=True), Bar("variance_ratio", 1.5))
 
 
 def _point(name: str, kwargs: dict, bars: tuple[Bar, ...], **options: Any) -> TaskSpec:
@@ -164,14 +171,15 @@ def _point(name: str, kwargs: dict, bars: tuple[Bar, ...], **options: Any) -> Ta
     )
 
 
-def _arm(name: str, kwargs: dict, **options: Any) -> TaskSpec:
-    """An arm task (no vector environment of its own), with the arm's bars."""
-    return TaskSpec(f"{NAMESPACE}/{name}", "arm", _ARM, kwargs, bars=_ARM_BARS, **options)
+def _arm(name: str, kwargs: dict, bars: tuple[Bar, ...] = _ARM_BARS, **options: Any) -> TaskSpec:
+    """An arm task (no vector environment of its own), with the arm's bars by default."""
+    return TaskSpec(f"{NAMESPACE}/{name}", "arm", _ARM, kwargs, bars=bars, **options)
 
 
 #: The suite. The point-mass variants need a wider action range: the feedback correction
-#: after a jump or a push is several times the nominal peak jerk. MuJoCo is imported only
-#: when an arm task is made.
+#: after a jump or a push is several times the nominal peak jerk; so does the least-variance
+#: reach, whose last input is 2.6 times the minimum-jerk peak (docs/hypotheses.md). MuJoCo
+#: is imported only when an arm task is made.
 TASKS: tuple[TaskSpec, ...] = (
     _point(
         "PointReach1D-v0",
@@ -198,6 +206,11 @@ TASKS: tuple[TaskSpec, ...] = (
         {"dim": 2, "perturbation": True, "action_scale": 4.0},
         _POINT_VARIANT_BARS,
     ),
+    _point(
+        "PointReach1D-Variance-v0",
+        {"dim": 1, "cost": "variance", "command_noise": 0.02, "action_scale": 4.0},
+        _VARIANCE_BARS,
+    ),
     _arm(
         "ArmReach-v0",
         {},
@@ -210,6 +223,7 @@ TASKS: tuple[TaskSpec, ...] = (
         presets=(Preset("-stage1", _ARM_BARS, stage=True),),
     ),
     _arm("ArmReach-Perturbed-v0", {"perturbation": True}),
+    _arm("ArmReach-TorqueChange-v0", {"cost": "torque_change"}, _TORQUE_CHANGE_BARS),
 )
 
 _SUITE = {spec.id: spec for spec in TASKS}

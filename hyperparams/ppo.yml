@@ -88,3 +88,14 @@ MinJerk/ArmReach-TargetJump-v0: &arm_gain
 # The target-jump arm's stage 1 fine-tuned on the pushes (recipes.yml).
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm_gain
+
+# The least-endpoint-variance point mass (envs.costs): the 1-D recipe, stage 2 of two
+# (recipes.yml: from PointReach1D-Variance-v0-stage1).
+MinJerk/PointReach1D-Variance-v0:
+  <<: *axes
+
+# The minimum torque-change arm: the ArmReach-v0 policy (recipes.yml) fine-tuned on the
+# torque-change reward.
+MinJerk/ArmReach-TorqueChange-v0:
+  <<: *arm
+  n_timesteps: !!float 5e5

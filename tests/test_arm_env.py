@@ -91,6 +91,7 @@ def test_registration():
         "MinJerk/ArmReach-v0",
         "MinJerk/ArmReach-TargetJump-v0",
         "MinJerk/ArmReach-Perturbed-v0",
+        "MinJerk/ArmReach-TorqueChange-v0",
     ]
     assert ENV_IDS == POINT_ENV_IDS + ARM_ENV_IDS
     for env_id, kwargs in zip(ARM_IDS, ARM_TASKS.values()):
@@ -186,6 +187,8 @@ def test_reward_is_exactly_the_sum_of_the_named_terms(env_id):
     env = gym.make(env_id)
     names = reward_term_names(3)
     assert names == ("reward_jerk", "reward_terminal", "reward_progress")
+    cost = env.unwrapped.config.cost  # the term of a competing cost is named after it
+    names = (f"reward_{cost}",) + names[1:] if cost != "jerk" else names
     rng = np.random.default_rng(0)
     for seed in range(3):
         records = _random_episode(env, seed, rng)
@@ -286,6 +289,7 @@ def test_episode_ends_at_the_movement_duration_with_lazy_metrics():
     assert isinstance(metrics, EpisodeMetrics) and isinstance(metrics, dict)
     assert not metrics.computed  # a lazy dict: computed when first read
     expected = set(metric_keys(3)) | {"clipped_actions", "unstable"}
+    expected |= {"torque_change_cost", "torque_change_ratio"}
     assert set(metrics) == expected
     assert {"peak_speed_ratio", "max_path_deviation"} <= set(metrics)
     # The zero agent does not move: the endpoint error is the whole reach.

@@ -57,11 +57,12 @@ def test_reward_is_the_sum_of_its_named_terms(env_id):
     env = gym.make(env_id)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    terms = ("reward_jerk", "reward_terminal", "reward_progress")
+    cost = "jerk" if env.unwrapped.config.cost == "jerk" else env.unwrapped.config.cost
+    terms = (f"reward_{cost}", "reward_terminal", "reward_progress")
     for _ in range(50):
         _, reward, terminated, _, info = env.step(rng.uniform(-1.2, 1.2, env.action_space.shape))
         assert reward == sum(info[name] for name in terms)
-        assert info["jerk_cost"] >= 0
+        assert info[f"{cost}_cost"] >= 0
     assert terminated
 
 

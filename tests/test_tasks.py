@@ -82,12 +82,15 @@ def test_the_suite_keeps_its_ids_kwargs_and_variants():
         "ArmReach-v0": (),
         "ArmReach-TargetJump-v0": ("target_jump",),
         "ArmReach-Perturbed-v0": ("perturbation",),
+        "PointReach1D-Variance-v0": (),
+        "ArmReach-TorqueChange-v0": (),
     }
     assert gym.spec("MinJerk/PointReach2D-TargetJump-v0").kwargs == {
         "dim": 2,
         "target_jump": True,
         "action_scale": 8.0,
     }
+    assert gym.spec("MinJerk/ArmReach-TorqueChange-v0").kwargs == {"cost": "torque_change"}
 
 
 def test_variants_follow_the_kwargs_a_task_is_made_with():

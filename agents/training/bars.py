@@ -39,6 +39,10 @@ ANALYTIC_PEAK_SPEED_RATIO = {2: 1.5, 3: 1.875, 4: 2.1875}
 HUMAN_PEAK_SPEED_RATIO = 1.75
 
 
+#: The ratios of the competing costs (``envs.costs``) that ``info["metrics"]`` holds.
+HYPOTHESIS_RATIOS = ("torque_change_ratio", "variance_ratio")
+
+
 def cost_ratio_name(records: Sequence[Mapping[str, float]]) -> str:
     """The episode's cost ratio metric: ``jerk_ratio`` (order 3), ``snap_ratio``, ..."""
     for name in ("jerk_ratio", "acceleration_ratio", "snap_ratio", "crackle_ratio", "pop_ratio"):
@@ -70,6 +74,9 @@ def summarise(records: Sequence[Mapping[str, float]]) -> dict[str, float]:
         "peak_speed_ratio": float(np.median(column("peak_speed_ratio"))),
         "peak_speed_ratio_mean": float(np.mean(column("peak_speed_ratio"))),
     }
+    for name in HYPOTHESIS_RATIOS:  # the competing costs' ratios, where the family has them
+        if name in records[0]:
+            out[name] = float(np.median(column(name)))
     if ratio != "jerk_ratio":
         out["jerk_ratio"] = out[ratio]  # the curve's generic cost column
     return out
