@@ -210,6 +210,7 @@ TASKS: tuple[TaskSpec, ...] = (
         "PointReach1D-Variance-v0",
         {"dim": 1, "cost": "variance", "command_noise": 0.02, "action_scale": 4.0},
         _VARIANCE_BARS,
+        presets=(Preset("-stage1", stage=True),),
     ),
     _arm(
         "ArmReach-v0",

@@ -89,14 +89,10 @@ MinJerk/ArmReach-TargetJump-v0: &arm_gain
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm_gain
 
-# The least-endpoint-variance point mass (envs.costs): the 1-D policy fine-tuned on the
-# variance reward (recipes.yml) with the push task's small, less noisy updates.
+# The least-endpoint-variance point mass (envs.costs): the 1-D recipe, stage 2 of two
+# (recipes.yml: from PointReach1D-Variance-v0-stage1).
 MinJerk/PointReach1D-Variance-v0:
   <<: *axes
-  n_timesteps: !!float 3e6
-  learning_rate: lin_6e-5
-  n_envs: 256
-  batch_size: 8000
 
 # The minimum torque-change arm: the ArmReach-v0 policy (recipes.yml) fine-tuned on the
 # torque-change reward.

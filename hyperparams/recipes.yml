@@ -166,14 +166,21 @@ ArmReach-Perturbed-v0-clone:
   <<: *arm_clone
   env_id: MinJerk/ArmReach-Perturbed-v0
 
-# The competing costs (envs.costs): each fine-tunes the shipped policy of its jerk task on the
-# new cost after a critic warm-up (the variance point mass with its commands rescaled to the
-# task's action unit), at a training-only terminal weight (3000; the arm's 1000 of ArmReach-v0).
-MinJerk/PointReach1D-Variance-v0:
-  init_from: models/PointReach1D-v0
-  critic_warmup: !!float 5e5
+# The competing costs (envs.costs). The variance point mass has the 1-D recipe's two stages
+# from scratch (stage 1 at training-only weight 100, twice as long); the torque-change arm
+# fine-tunes the ArmReach-v0 policy on the new cost after a critic warm-up, at its
+# training-only weight 1000.
+PointReach1D-Variance-v0-stage1:
+  env_id: MinJerk/PointReach1D-Variance-v0
+  base: MinJerk/PointReach1D-v0
+  n_timesteps: !!float 12e6
+  learning_rate: lin_1e-3
   train_env_kwargs:
-    terminal_weight: 3000.0
+    terminal_weight: 100.0
+
+MinJerk/PointReach1D-Variance-v0:
+  init_from: models/PointReach1D-Variance-v0-stage1
+  critic_warmup: !!float 5e5
 
 MinJerk/ArmReach-TorqueChange-v0:
   init_from: models/ArmReach-v0

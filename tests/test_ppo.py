@@ -402,6 +402,7 @@ SHORT_OF_THE_BAR = {
     "PointReach1D-v0-stage1": "stage 1 (terminal_weight 100): 1.5% of A",
     "PointReach1D-v0-order4-stage1": "stage 1 of order 4 (terminal_weight 100): 2.5% of A",
     "PointReach2D-TargetJump-v0-stage1": "stage 1 (terminal_weight 300): 2.0% of A",
+    "PointReach1D-Variance-v0-stage1": "stage 1 (terminal_weight 100): 3.2% of A",
 }
 
 
