@@ -233,3 +233,34 @@ def test_the_families_offer_their_costs():
     assert COSTS == {"point": ("jerk", "variance"), "arm": ("jerk", "torque_change")}
     assert gym.spec(VARIANCE_ID).kwargs["cost"] == "variance"
     assert gym.spec(TORQUE_ID).kwargs == {"cost": "torque_change"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("name", "ratio", "stages"),
+    [
+        ("ArmReach-TorqueChange-v0", "torque_change_ratio", ("ArmReach-TorqueChange-v0",)),
+        (
+            "PointReach1D-Variance-v0",
+            "variance_ratio",
+            ("PointReach1D-Variance-v0-stage1", "PointReach1D-Variance-v0"),
+        ),
+    ],
+)
+def test_the_shipped_policies_of_the_costs_pass_their_bars(name, ratio, stages):
+    """100 held-out episodes (seeds 1000000 + j), deterministic: success >= 90% and the cost's
+    own ratio <= 1.5 (medians), trained in at most 30 minutes (the stages named here)."""
+    import json
+    from pathlib import Path
+
+    from agents import training
+
+    models = Path(__file__).resolve().parents[1] / "models"
+    result = training.evaluate_bars(models / name, episodes=100, write=False)
+    assert result["bars"][ratio]["limit"] == 1.5 and result["bars"]["success"]["limit"] == 0.9
+    assert result["all_bars_pass"], result["bars"]
+    wall = sum(
+        json.loads((models / stage / "training.json").read_text())["wall_time_s"]
+        for stage in stages
+    )
+    assert wall <= 1800
