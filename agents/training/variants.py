@@ -82,7 +82,9 @@ def variant_comparison(
     runs = []
     for folder in model_dirs:
         agent = PPOAgent.load(folder, env_id=env_id)
-        runs.append({"model": str(folder), **_row(run_episodes(agent, env_id, episodes, seed))})
+        memory = agent.memory_config is not None  # the run reads the event memory
+        records = run_episodes(agent, env_id, episodes, seed)
+        runs.append({"model": str(folder), "memory": memory, **_row(records)})
     ratio_limit, least_success, most_error = VARIANT_BARS[keys[0]]
     reference_median = rows[reference]["jerk_ratio"]
     bars = {}
@@ -120,7 +122,7 @@ def variant_comparison(
 def variant_table(results: Sequence[dict[str, Any]]) -> str:
     """Markdown: per task, median jerk ratio (success, median endpoint error) of each agent."""
     lines = [
-        "| task | PPO with memory | `optimal` / `informed` | `feedback` | floor | bars |",
+        "| task | PPO | `optimal` / `informed` | `feedback` | floor | bars |",
         "|---|---|---|---|---|---|",
     ]
     for result in results:
@@ -128,10 +130,12 @@ def variant_table(results: Sequence[dict[str, Any]]) -> str:
         jerk = interval95([r["jerk_ratio"] for r in ppo])
         success = interval95([r["success"] for r in ppo])
         error = interval95([r["endpoint_error"] for r in ppo])
-        seeds = f" ({len(ppo)} seeds)" if len(ppo) > 1 else ""
+        seeds = f", {len(ppo)} seeds" if len(ppo) > 1 else ""
+        kinds = {"memory" if r.get("memory") else "memoryless" for r in ppo}
         cell = (
             f"{_pm(jerk, '.3f')} ({_pm((100 * success[0], 100 * success[1]), '.0f')}%, "
-            f"{_pm((1000 * error[0], 1000 * error[1]), '.2g')} mm){seeds}"
+            f"{_pm((1000 * error[0], 1000 * error[1]), '.2g')} mm; {'/'.join(sorted(kinds))}"
+            f"{seeds})"
         )
         agents = result["agents"]
         ref = agents[result["reference"]]
