@@ -264,3 +264,33 @@ def test_the_shipped_policies_of_the_costs_pass_their_bars(name, ratio, stages):
         for stage in stages
     )
     assert wall <= 1800
+
+
+@pytest.mark.slow
+def test_the_movements_script_writes_every_cost_of_every_movement(tmp_path):
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "hypothesis_movements.py"
+    spec = importlib.util.spec_from_file_location("hypothesis_movements", path)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    assert script.main(["--out", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "hypotheses.json").read_text())
+    arm, point = data["arm"], data["point"]
+    assert set(arm) == {label for label, _, _ in script.ARM_AGENTS}
+    optimum = arm["min torque change"]
+    for reach, movement in arm["min jerk"].items():
+        assert movement["curvature"] < 1e-4  # straight, up to the tracking error
+        # The torque-change optimum costs less torque change and more jerk, and curves.
+        assert optimum[reach]["torque_change_ratio"] < movement["torque_change_ratio"]
+        assert optimum[reach]["jerk_ratio"] > movement["jerk_ratio"]
+        assert optimum[reach]["curvature"] > 0.005
+    assert point["min variance (open loop)"]["variance_ratio"] == pytest.approx(1.0, abs=1e-9)
+    assert point["min jerk"]["variance_ratio"] > 1.5
+    assert (tmp_path / "figures" / "hypotheses_movements.png").stat().st_size > 10_000
+    assert "| min torque change | lateral 30 cm |" in (tmp_path / "hypotheses.md").read_text()
+    with pytest.raises(SystemExit) as exit_info:
+        script.main(["--episodes", "3"])
+    assert exit_info.value.code == 2
