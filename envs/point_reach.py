@@ -294,16 +294,20 @@ class PointReachEnv(HorizonSpec, gym.Env):
             raise RuntimeError("call reset() before step(); the episode has ended")
         jerk, clipped = self._input(action)
         k = self._k
-        variance = self._variance_weights[k] * math.fsum(u * u for u in jerk)
+        # The commanded input's square (the variance's); the applied one's after noise and push.
+        squared_input = math.hypot(*jerk) ** 2
+        variance = self._variance_weights[k] * squared_input
         self._variance += variance
         if self._noise is not None:
             scale = self._noise_scale
             jerk = [u * (1.0 + scale * e) for u, e in zip(jerk, self._noise[k])]
+            squared_input = math.hypot(*jerk) ** 2
         if self._pulse_step >= 0:
             offset = k - self._pulse_step
             if 0 <= offset < len(self._pulse):
                 push = self._pulse[offset]
                 jerk = [u + push * w for u, w in zip(jerk, self._pulse_direction)]
+                squared_input = math.hypot(*jerk) ** 2
         z = self._z = self._advance(jerk)
         n, h = self._order, self._h
         k += 1
@@ -315,7 +319,6 @@ class PointReachEnv(HorizonSpec, gym.Env):
             info["target_jumped"] = True
         elif self.config.target_jump:
             info["target_jumped"] = False
-        squared_input = math.hypot(*jerk) ** 2
         step_cost = squared_input * h
         self._cost += step_cost
         done = k >= self._steps
