@@ -118,15 +118,17 @@ class MinJerkAgent(PointAgent):
         super().__init__(config)
         self._plans: dict[int, np.ndarray] = {}
 
+    def plan(self, error: np.ndarray, steps: int) -> np.ndarray:
+        """The N held inputs (N, dim) from the state error (n, dim), in units of A and D."""
+        return discrete_min_derivative_plan(self.order, error, 0.0, 1.0 / steps, steps)
+
     def normalised_input(self, observation, episode_start):
         error, steps_left, steps = self.decode(observation)
         out = np.zeros((observation.shape[0], self.dim))
         first = episode_starts(steps_left, steps, episode_start)
         for i in range(observation.shape[0]):
             if first[i] or i not in self._plans or len(self._plans[i]) != steps[i]:
-                self._plans[i] = discrete_min_derivative_plan(
-                    self.order, error[i], 0.0, 1.0 / steps[i], int(steps[i])
-                )
+                self._plans[i] = self.plan(error[i], int(steps[i]))
             k = int(steps[i] - steps_left[i])
             out[i] = self._plans[i][min(k, steps[i] - 1)]
         return out
@@ -145,17 +147,8 @@ class MinVarianceAgent(MinJerkAgent):
 
     name = "min_variance"
 
-    def normalised_input(self, observation, episode_start):
-        error, steps_left, steps = self.decode(observation)
-        out = np.zeros((observation.shape[0], self.dim))
-        first = episode_starts(steps_left, steps, episode_start)
-        hold = self.config.variance_hold_steps
-        for i in range(observation.shape[0]):
-            if first[i] or i not in self._plans or len(self._plans[i]) != steps[i]:
-                self._plans[i] = min_variance_plan(self.order, error[i], int(steps[i]), hold)
-            k = int(steps[i] - steps_left[i])
-            out[i] = self._plans[i][min(k, steps[i] - 1)]
-        return out
+    def plan(self, error: np.ndarray, steps: int) -> np.ndarray:
+        return min_variance_plan(self.order, error, steps, self.config.variance_hold_steps)
 
 
 def min_variance_plan(order: int, error: np.ndarray, steps: int, hold_steps: int) -> np.ndarray:

@@ -149,6 +149,17 @@ def family_agent(name: str, colour: str, description: str, **classes: str) -> Ag
     return AgentSpec(name, frozenset(classes), ByFamily(classes), colour, description)
 
 
+def cost_agent(name: str, family: str, cost: str, target: str, colour: str, description: str):
+    """An agent of one family that applies to its tasks scoring ``cost`` (``envs.costs``)."""
+    return AgentSpec(
+        name,
+        lambda task, config: task.family == family and config.cost == cost,
+        ByFamily({family: target}),
+        colour,
+        description,
+    )
+
+
 def _build_ppo(config: Any, env: Any, **options: Any) -> Agent:
     from agents.ppo import PPOAgent
 
@@ -199,17 +210,19 @@ _BUILTIN = (
         point=_POINT + "MinJerkAgent",
         arm=_ARM + "MinJerkAgent",
     ),
-    AgentSpec(
+    cost_agent(
         "min_variance",
-        lambda task, config: task.family == "point" and config.cost == "variance",
-        ByFamily({"point": _POINT + "MinVarianceAgent"}),
+        "point",
+        "variance",
+        _POINT + "MinVarianceAgent",
         "tab:brown",
         "point mass: open-loop least endpoint variance (Harris & Wolpert), variance tasks",
     ),
-    AgentSpec(
+    cost_agent(
         "min_torque_change",
-        lambda task, config: task.family == "arm" and config.cost == "torque_change",
-        ByFamily({"arm": _ARM + "MinTorqueChangeAgent"}),
+        "arm",
+        "torque_change",
+        _ARM + "MinTorqueChangeAgent",
         "tab:pink",
         "arm: least torque change (Uno et al.), tracked, torque-change tasks",
     ),

@@ -17,7 +17,7 @@ on Linux and when ``MUJOCO_GL`` is unset, :func:`select_gl_backend` sets ``MUJOC
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from functools import partial
 from typing import Any
 
@@ -665,9 +665,17 @@ class ArmReachEnv(HorizonSpec, gym.Env):
         else:
             target = start + offset
         amplitude = self._set_reach(start, target, steps)
-        self._reach_angles = tuple(float(a) for a in start_angles)
-        self._reach_target = tuple(target.tolist())
-        self._tc_norm = self._torque_change_norm()() if self._scores_torque_change else math.nan
+        # The least torque change of this reach (before any jump), solved when first asked
+        # for (the metrics are lazy) and kept per reach: at once where the reward needs it.
+        self._tc_optimum = partial(
+            arm_torque_change_norm,
+            tuple(float(a) for a in start_angles),
+            tuple(target.tolist()),
+            self._duration,
+            self._steps,
+            self._damping,
+        )
+        self._tc_norm = self._tc_optimum() if self._scores_torque_change else math.nan
         if cfg.target_jump or cfg.perturbation:
             self._draw_variants(Draws(u), start, target, steps, bool(options))
         self._reset_simulation(start_angles)
@@ -773,20 +781,7 @@ class ArmReachEnv(HorizonSpec, gym.Env):
             self._duration,
             (self._cost, self._return, self._clipped, not stable),
             events,
-            (self._torque_change, self._torque_change_norm()),
-        )
-
-    def _torque_change_norm(self) -> Callable[[], float]:
-        """A function of nothing that gives the least torque change (N^2 m^2/s) of this
-        episode's reach (before any jump): ``envs.costs.arm_torque_change_norm``, solved when
-        first called (metrics are lazy) and kept per reach."""
-        return partial(
-            arm_torque_change_norm,
-            self._reach_angles,
-            self._reach_target,
-            self._duration,
-            self._steps,
-            self._damping,
+            (self._torque_change, self._tc_optimum),
         )
 
     # ---- rendering ---------------------------------------------------------------------------

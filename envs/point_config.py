@@ -113,12 +113,9 @@ class PointReachConfig(KeywordConfig):
                 "command_noise must be 0 and cost 'jerk' with target_jump or perturbation (the "
                 "events are read off noiseless inputs, and their optima are the jerk cost's)"
             )
-        hold = checks.nonnegative("variance_hold", self.variance_hold) / self.control_step
-        if abs(hold - round(hold)) > 1e-9 * max(1.0, hold) or hold > MAX_STEPS:
-            raise ValueError(
-                f"variance_hold must be a whole number of control steps ({self.control_step} s),"
-                f" at most {MAX_STEPS}, got {self.variance_hold}"
-            )
+        control_steps(
+            checks.nonnegative("variance_hold", self.variance_hold), h, "variance_hold", 0
+        )
 
     def steps_for(self, duration: float, name: str = "duration") -> int:
         """Number of control steps of a movement of ``duration`` s (a whole number >= order)."""

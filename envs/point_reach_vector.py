@@ -138,13 +138,13 @@ class PointReachVectorEnv(HorizonSpec, VectorEnv):
             # their actions are ignored. A reset is a pure function of its draws, so reset
             # before the batched step (which moves them one harmless step) and again after.
             restarting = np.flatnonzero(self._ended)
-            restart_draws = self._draws(restarting)
-            batch.reset(restarting, restart_draws[0], None, restart_draws[1])
+            restart_uniforms, restart_noise = self._draws(restarting)
+            batch.reset(restarting, restart_uniforms, None, restart_noise)
             actions = actions.copy()
             actions[restarting] = 0.0
         obs, reward, done, terms = batch.step(actions)
         if restarting is not None:
-            batch.reset(restarting, restart_draws[0], None, restart_draws[1])
+            batch.reset(restarting, restart_uniforms, None, restart_noise)
             obs[restarting] = batch.observation(restarting)
             reward[restarting] = 0.0
             done[restarting] = False

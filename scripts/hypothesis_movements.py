@@ -29,7 +29,6 @@ import torch  # noqa: E402
 import agents  # noqa: E402
 from agents.io import atomic_write_text  # noqa: E402
 from agents.ppo import PPOAgent  # noqa: E402
-from envs import arm_model as am  # noqa: E402
 from envs import hypotheses as hy  # noqa: E402
 
 ARM_ID = "MinJerk/ArmReach-TorqueChange-v0"
@@ -80,15 +79,13 @@ def _movement(info) -> dict:
 
 
 def arm_reaches(env) -> list[tuple[str, dict]]:
+    """(label, reset options) of the task's centre-out reaches and the lateral one."""
     config = env.unwrapped.config
-    start = config.start_hand
     rows = [
         (f"centre-out {45 * k} deg", {"target": target.tolist()})
         for k, target in enumerate(config.centre_out_targets())
     ]
-    am.inverse_kinematics(np.array(LATERAL[0]))  # in reach
     rows.append(("lateral 30 cm", {"start": LATERAL[0], "target": LATERAL[1]}))
-    assert np.allclose(rows[0][1]["target"], start + [0.1, 0.0])
     return rows
 
 

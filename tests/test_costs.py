@@ -199,11 +199,10 @@ def test_the_least_torque_change_reach_scores_about_one_below_the_minimum_jerk_r
 
 def test_every_arm_episode_reports_its_torque_change_ratio():
     env = gym.make("MinJerk/ArmReach-v0")
+    target = env.reset(seed=0)[1]["target"]
     _, info = _episode(env, agents.make("feedback", env), 0)
     metrics = info["metrics"]
-    plan = arm_torque_change_plan(
-        env.unwrapped.config.start_angles, env.unwrapped._reach_target, 0.5, 50, 0.05
-    )
+    plan = arm_torque_change_plan(env.unwrapped.config.start_angles, target, 0.5, 50, 0.05)
     assert metrics["torque_change_ratio"] == pytest.approx(
         metrics["torque_change_cost"] / plan.cost, rel=1e-12
     )
