@@ -83,8 +83,8 @@ def variance_norm(config: PointReachConfig, amplitude, steps) -> np.ndarray:
     control steps under the task's command noise k: k^2 A^2 V_1 (``envs.costs``; 0 if k = 0).
     """
     n, hold = config.cost_order, config.variance_hold_steps
-    steps = np.atleast_1d(np.asarray(steps, dtype=np.int64))
-    unit = np.array([unit_min_variance(n, int(s), hold) for s in steps])
+    lengths, which = np.unique(np.atleast_1d(steps), return_inverse=True)
+    unit = np.array([unit_min_variance(n, int(s), hold) for s in lengths])[which.ravel()]
     return config.command_noise**2 * np.asarray(amplitude) ** 2 * unit
 
 
@@ -334,8 +334,10 @@ class PointReachBatch:
         self.variance[index] = 0.0
         hold = cfg.variance_hold_steps
         weights = np.zeros((count, self.max_steps))
-        for row, n_steps in enumerate(np.broadcast_to(steps, (count,))):
-            weights[row, :n_steps] = variance_step_weights(self.order, int(n_steps), hold)
+        steps_rows = np.broadcast_to(steps, (count,))
+        for n_steps in np.unique(steps_rows):  # one table per episode length
+            rows = steps_rows == n_steps
+            weights[rows, :n_steps] = variance_step_weights(self.order, int(n_steps), hold)
         weights *= ((duration**self.order / amplitude) ** 2)[:, None]
         self.variance_weights[index] = weights
         self.variance_norm[index] = variance_norm(cfg, amplitude, steps)
@@ -427,15 +429,21 @@ class PointReachBatch:
             n_clipped = np.count_nonzero(clipped != action, axis=1)
         jerk = clipped * self.input_scale[:, None]
         k = self.step_index
-        squared_command = np.einsum("bd,bd->b", jerk, jerk)
-        variance = self.variance_weights[self._rows, np.minimum(k, self.max_steps - 1)]
-        variance = variance * squared_command
+        # The commanded input's square (the variance's); the applied one's after noise and push.
+        squared_input = np.einsum("bd,bd->b", jerk, jerk)
+        in_step = bool(k[0] == k[-1] and (k == k[0]).all())  # usually all copies are in step
+        if in_step:  # then basic indexing reads a column, several times cheaper
+            column: Any = (slice(None), min(int(k[0]), self.max_steps - 1))
+        else:
+            column = (self._rows, np.minimum(k, self.max_steps - 1))
+        variance = self.variance_weights[column] * squared_input
         self.variance += variance
         if self.noise is not None:
-            eps = self.noise[self._rows, np.minimum(k, self.max_steps - 1)]
-            jerk = jerk * (1.0 + self.noise_scale * eps)
+            jerk = jerk * (1.0 + self.noise_scale * self.noise[column])
+            squared_input = np.einsum("bd,bd->b", jerk, jerk)
         if self.config.perturbation:
             jerk = self._pushed(jerk, k)
+            squared_input = np.einsum("bd,bd->b", jerk, jerk)
         # [Phi | Gamma] applied to (state; input) in one einsum (a BLAS matmul on these small
         # matrices costs more: it wakes its thread pool).
         self._augmented[-1] = jerk
@@ -450,7 +458,6 @@ class PointReachBatch:
             if jumped.any():
                 self.target[jumped] = self.jump_target[jumped]
                 self.target_scaled[jumped] = self.target[jumped] * self.scale[0, jumped]
-        squared_input = np.einsum("bd,bd->b", jerk, jerk)
         step_cost = squared_input * self.config.control_step
         self.cost += step_cost
         done = k >= self.steps
@@ -476,7 +483,7 @@ class PointReachBatch:
         self.clipped += n_clipped
         obs = self._observation(error, k)
         if self.record:
-            self._record(state, k)
+            self._record(state, k, in_step)
         terms = {
             self.term_names[0]: reward_cost,
             "reward_terminal": reward_terminal,
@@ -497,9 +504,10 @@ class PointReachBatch:
         push = self.pulse[np.clip(offset, 0, len(self.pulse) - 1)][:, None] * self.pulse_direction
         return jerk + np.where(active[:, None], push, 0.0)
 
-    def _record(self, state: np.ndarray, k: np.ndarray) -> None:
-        """Position and velocity of every copy at its own step index k (1..steps)."""
-        if k[0] == k[-1] and (k == k[0]).all():  # usually all copies are in step
+    def _record(self, state: np.ndarray, k: np.ndarray, in_step: bool) -> None:
+        """Position and velocity of every copy at its own step index k (1..steps); ``in_step``:
+        every copy is at the same k."""
+        if in_step:
             self.recorded[:, min(int(k[0]), self.max_steps)] = state[:2].transpose(1, 0, 2)
         else:
             self.recorded[self._rows, np.minimum(k, self.max_steps)] = state[:2].transpose(1, 0, 2)
