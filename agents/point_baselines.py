@@ -17,8 +17,9 @@ import numpy as np
 
 from agents.controllers import discrete_min_derivative_plan, replanning_control
 from envs import checks
-from envs.analytic import chain_integrator, cost_constant, reachability_matrix
+from envs.analytic import chain_integrator, cost_constant
 from envs.costs import variance_step_weights
+from envs.hypotheses import min_variance_command
 from envs.memory import DEPARTURE_TOLERANCE, event_window, reach_direction
 from envs.point_config import decode_observation
 from envs.point_reach import PointReachConfig, peak_normalised_input
@@ -139,30 +140,16 @@ class MinVarianceAgent(MinJerkAgent):
 
     From the first observation it plans the N held inputs that land at rest on the target
     (mean) with the least variance under signal-dependent noise summed over the end and the
-    task's ``variance_hold`` (the closed form of :func:`min_variance_plan`; from rest it is
-    ``envs.hypotheses.min_variance_optimum``), and plays them back without feedback: what the
-    hypothesis predicts the movement to be. The environment's noise then spreads its endpoint
-    as the closed form predicts (tests/test_costs.py). It applies to the variance tasks.
+    task's ``variance_hold`` (the closed form of ``envs.hypotheses.min_variance_command``),
+    and plays them back without feedback: what the hypothesis predicts the movement to be.
+    The environment's noise then spreads its endpoint as the closed form predicts
+    (tests/test_costs.py). It applies to the variance tasks.
     """
 
     name = "min_variance"
 
     def plan(self, error: np.ndarray, steps: int) -> np.ndarray:
-        return min_variance_plan(self.order, error, steps, self.config.variance_hold_steps)
-
-
-def min_variance_plan(order: int, error: np.ndarray, steps: int, hold_steps: int) -> np.ndarray:
-    """The least-variance inputs (N, dim) from the state error ``error`` (n, dim) to rest on
-    the target, in units of A and D: u = W^-1 G^T (G W^-1 G^T)^-1 (-Phi^N e) per coordinate,
-    G the reachability matrix and W the variance weights (``envs.hypotheses``)."""
-    from envs.hypotheses import variance_weights
-
-    step = 1.0 / steps
-    phi, _ = chain_integrator(order, step)
-    reach = reachability_matrix(order, step, steps)
-    spread = reach / variance_weights(order, step, steps, hold_steps)
-    gap = -np.linalg.matrix_power(phi, steps) @ error
-    return spread.T @ np.linalg.solve(spread @ reach.T, gap)
+        return min_variance_command(self.order, error, steps, self.config.variance_hold_steps)
 
 
 def _riccati(

@@ -51,6 +51,7 @@ __all__ = [
     "arm_torque_change_optimum",
     "discrete_min_jerk_plan",
     "hand_states",
+    "min_variance_command",
     "min_variance_optimum",
     "min_variance_qp",
     "path_curvature",
@@ -421,16 +422,33 @@ def min_variance_optimum(
     position variance summed over the end and ``hold_steps`` steps after it. The mean path is
     independent of ``noise``; the variance is V = k^2 sum_c d_c^T (G W^-1 G^T)^-1 d_c.
     """
-    n, start, h, hold, k, weights, reach, gap = _variance_problem(
+    n, start, h, hold, k, weights, _, gap = _variance_problem(
         order, start, goal, duration, steps, hold_steps, noise
     )
-    # Work in horizon units (time D, length 1): G's rows then have comparable sizes.
-    duration_units = (steps * h) ** np.arange(n, 0, -1)  # D^(n-i)
-    reach_n = reach / duration_units[:, None]
-    weights_n = weights / (steps * h) ** (2 * n)
-    spread = reach_n / weights_n  # G W^-1
-    command = spread.T @ np.linalg.solve(spread @ reach_n.T, gap) / (steps * h) ** n
+    # In horizon units (time D): the error is the position's alone, the inputs scale as D^-n.
+    command = min_variance_command(n, -gap, steps, hold) / (steps * h) ** n
     return _variance_optimum(n, start, h, hold, k, weights, command)
+
+
+def min_variance_command(order: int, error, steps: int, hold_steps: int) -> np.ndarray:
+    """The least-variance inputs (N, dim) that take the state error ``error`` (n, dim; state
+    minus target, the target at rest) to rest on the target in unit time (D = 1):
+    u = W^-1 G^T (G W^-1 G^T)^-1 (-Phi^N e) per coordinate, G the reachability matrix and
+    W = diag(:func:`variance_weights`) of the step 1/N. From rest at -d this is
+    :func:`min_variance_optimum`'s command (in its units, times D^-n); from any state it is
+    the ``min_variance`` agent's plan.
+    """
+    n = checks.order(order)
+    error = checks.finite_array("error", error)
+    if error.ndim != 2 or error.shape[0] != n:
+        raise ValueError(f"error must have shape ({n}, dim), got {error.shape}")
+    count = checks.integer("steps", steps, n)
+    step = 1.0 / count
+    knots = _knot_matrix(n, step, count)
+    spread = knots[-1] / variance_weights(n, step, count, hold_steps)  # G W^-1
+    phi, _ = chain_integrator(n, step)
+    gap = -np.linalg.matrix_power(phi, count) @ error
+    return spread.T @ np.linalg.solve(spread @ knots[-1].T, gap)
 
 
 def min_variance_qp(
