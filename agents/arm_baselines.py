@@ -29,7 +29,6 @@ the re-planning itself (on the hand's position, velocity and acceleration).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -38,9 +37,9 @@ from agents.controllers import replanning_control
 from agents.point_baselines import episode_starts, jump_solution
 from envs import arm_model as am
 from envs.analytic import chain_integrator, min_jerk
+from envs.arm_memory import ArmEventMemory, external_share
 from envs.arm_reach import ArmObservation, ArmReachConfig, decode_observation
 from envs.costs import arm_torque_change_plan
-from envs.memory import reach_direction
 
 #: Bandwidth (rad/s) of the joint-space tracking feedback of ``min_jerk``.
 TRACKING_BANDWIDTH = 20.0
@@ -239,14 +238,12 @@ class FeedbackAgent(ArmAgent):
     def __init__(self, config: ArmReachConfig):
         super().__init__(config)
         self.phi, self.gamma = chain_integrator(3, self.step)
-        self._external: dict[int, int | None] = {}  # row -> the step its push first showed
 
-    def hand_jerk(self, obs: ArmObservation, state, target, moving, first) -> np.ndarray:
+    def hand_jerk(self, obs: ArmObservation, state, moving, events) -> np.ndarray:
         """The hand jerk (B, 2) of the coming step: the re-planned law's first move.
 
-        ``state`` is the hand's (error, velocity, acceleration) (3, B, 2), ``target`` the
-        observed target (B, 2), ``moving`` and ``first`` (B,) the rows in the movement and at
-        an episode's first step.
+        ``state`` is the hand's (error, velocity, acceleration) (3, B, 2), ``moving`` (B,) the
+        rows in the movement, ``events`` what :meth:`events` returned.
         """
         jerk = np.zeros((len(obs.steps), 2))
         for left in np.unique(obs.steps_left[moving]):
@@ -254,34 +251,27 @@ class FeedbackAgent(ArmAgent):
             jerk[chosen] = replanning_control(3, state[:, chosen], 0.0, self.step, int(left))
         return jerk
 
-    def external_share(self, obs: ArmObservation) -> np.ndarray:
-        """Observed hand acceleration minus the arm model's for the observed state (B, 2)."""
-        q, qd = obs.joint_angle, obs.joint_velocity
-        bias = am.inverse_dynamics(q, qd, np.zeros_like(q), damping=self.damping)
-        torque = obs.activation * self.max_torque
-        qdd = np.linalg.solve(am.mass_matrix(q), (torque - bias)[..., None])[..., 0]
-        return obs.hand_acceleration - am.hand_acceleration(q, qd, qdd)
-
-    def external_next(self, i: int, external: np.ndarray, first: bool, k: int) -> np.ndarray:
-        """The external force's share of the hand acceleration (m/s^2) at step ``k + 1``."""
-        return external
+    def events(self, obs: ArmObservation, first: np.ndarray) -> dict[str, np.ndarray]:
+        """What the agent knows of the rows' events: ``push``, the external force's share of
+        the hand acceleration (m/s^2, (B, 2)) it expects at the coming step; for ``feedback``
+        the share observed now (on a task with pushes)."""
+        if not self.config.perturbation:
+            return {}
+        return {"push": external_share(obs, self.max_torque, self.damping)}
 
     def activation_targets(self, obs, episode_start):
-        rows = len(obs.steps)
         target = am.forward_kinematics(obs.joint_angle) - obs.hand_error
         state = np.stack([obs.hand_error, obs.hand_velocity, obs.hand_acceleration])  # (3, B, 2)
         moving = obs.steps_left >= 1
         first = episode_starts(obs.steps_left, obs.steps, episode_start)
-        jerk = self.hand_jerk(obs, state, target, moving, first)
+        events = self.events(obs, first)
+        jerk = self.hand_jerk(obs, state, moving, events)
         # The hand state the jerk gives after one step (exact for the chain of integrators).
         following = np.einsum("ij,jbd->ibd", self.phi, state) + self.gamma[:, None, None] * jerk
         following[:, ~moving] = 0.0  # in the hold: at rest on the target
         commanded = following[2].copy()
-        if self.config.perturbation:
-            external = self.external_share(obs)
-            for i in range(rows):
-                k = int(obs.steps[i] - obs.steps_left[i])
-                commanded[i] -= self.external_next(i, external[i], bool(first[i]), k)
+        if "push" in events:
+            commanded -= events["push"]
         q, qd, qdd = self.joint_targets(
             obs.joint_angle, target + following[0], following[1], commanded
         )
@@ -295,19 +285,10 @@ class FeedbackAgent(ArmAgent):
         return wanted
 
 
-@dataclass
-class JumpMemory:
-    """What ``informed`` has seen of one row's target: where it was first, and whether it moved."""
-
-    target: np.ndarray
-    #: The reach's direction at the start (the hedge's axis).
-    reach: np.ndarray
-    jumped: bool = False
-
-
 class InformedAgent(FeedbackAgent):
     """``feedback`` that also knows the task's published statistics: it hedges before a target
-    jump and cancels the rest of a push.
+    jump and cancels the rest of a push, from the event memory of the observations
+    (:class:`envs.arm_memory.ArmEventMemory`, the one an arm policy with memory reads).
 
     - ``ArmReach-TargetJump-v0``: until it sees the jump (the target it observes moves), the
       hand's jerk is the point-mass optimum under the task's jump statistics
@@ -315,12 +296,11 @@ class InformedAgent(FeedbackAgent):
       terminal weight ``HARD_TERMINAL_WEIGHT`` that makes landing at rest a constraint): it
       heads for where the target is expected to be. From the jump on, ``feedback``'s law.
     - ``ArmReach-Perturbed-v0``: the push is a trapezoid of fixed size and timing that starts
-      at a control step. Its first step shows in the external share of the hand acceleration
-      (above ``DETECTION`` m/s^2 per newton of the pulse); from then on the agent knows where
-      in the pulse it is and predicts the share at each coming step from the latest one,
-      scaled by the pulse's shape, so the hand keeps to the re-planned law and only the
-      unforeseeable first step of the push costs jerk (the floor of
-      ``agents.floors.push_onset_floor``).
+      at a control step. Its first step shows in the external share of the hand acceleration;
+      from then on the memory knows where in the pulse it is and predicts the share at each
+      coming step from the latest one, scaled by the pulse's shape, so the hand keeps to the
+      re-planned law and only the unforeseeable first step of the push costs jerk (the floor
+      of ``agents.floors.push_onset_floor``).
 
     The arm's counterpart of the point-mass ``optimal`` (which does both exactly); on the plain
     task it is ``feedback``.
@@ -328,66 +308,38 @@ class InformedAgent(FeedbackAgent):
 
     name = "informed"
 
-    #: External share of the hand acceleration that marks a push's start, per newton of the
-    #: pulse's peak force (m/s^2/N): the first step of the 4 N push gives about 1 m/s^2, the
-    #: arm model's own mismatch under smooth commands is below 1e-6 m/s^2.
-    DETECTION = 0.0125
     #: Terminal weight of the hedged pre-jump law (landing at rest, as ``feedback`` does).
     HARD_TERMINAL_WEIGHT = 1e6
-    #: Move (m) of the observed target that marks the jump.
-    JUMP_DETECTION = 1e-6
 
     def __init__(self, config: ArmReachConfig):
         super().__init__(config)
-        self._jumps: dict[int, JumpMemory] = {}
-        pulse = config.perturbation
-        if pulse:
-            self.detection = self.DETECTION * pulse.force
-            h = config.control_step
-            count = int(np.ceil(pulse.duration / h - 1e-9)) + 2
-            self._shape = np.array([pulse.force_at(j * h) for j in range(count)])
+        self.memory: ArmEventMemory | None = None
 
     def _hedge(self, steps: int):
         cfg = self.config
         return jump_solution(3, steps, 1.0, self.HARD_TERMINAL_WEIGHT, cfg.target_jump)
 
-    def hand_jerk(self, obs, state, target, moving, first):
-        jerk = super().hand_jerk(obs, state, target, moving, first)
-        if not self.config.target_jump:
+    def events(self, obs, first):
+        if not (self.config.target_jump or self.config.perturbation):
+            return {}
+        rows = len(obs.steps)
+        if self.memory is None or self.memory.rows != rows:
+            self.memory = ArmEventMemory(self.config, rows, self.max_torque, self.damping)
+        return self.memory.observe_decoded(obs)
+
+    def hand_jerk(self, obs, state, moving, events):
+        jerk = super().hand_jerk(obs, state, moving, events)
+        if "hedge" not in events:
             return jerk
-        for i in np.flatnonzero(moving):
+        for i in np.flatnonzero(moving & (events["jumped"] == 0)):
             steps, k = int(obs.steps[i]), int(obs.steps[i] - obs.steps_left[i])
-            seen = self._jumps.get(i)
-            if first[i] or seen is None:
-                reach = reach_direction(obs.hand_error[i])
-                seen = JumpMemory(target[i].copy(), reach)
-                self._jumps[i] = seen
-            elif np.abs(target[i] - seen.target).max() > self.JUMP_DETECTION:
-                seen.jumped = True
-            if seen.jumped:
-                continue
             amplitude, duration = obs.amplitude[i], obs.duration[i]
             scale = np.array([1.0, duration, duration**2])[:, None] / amplitude
             error = state[:, i] * scale  # units of A and D
             gains, offsets, *_ = self._hedge(steps)
-            normalised = -gains[k] @ error - offsets[k] * seen.reach
+            normalised = -gains[k] @ error - offsets[k] * events["hedge"][i]
             jerk[i] = normalised * amplitude / duration**3
         return jerk
-
-    def external_next(self, i, external, first, k):
-        # The pulse's phase follows the step index (a second call for the same step answers
-        # the same): the push showed first at step ``start``, one step after it began.
-        if first:
-            self._external[i] = None
-        start = self._external.get(i)
-        if start is None or k < start:
-            if first or np.linalg.norm(external) <= self.detection:
-                return external
-            start = self._external[i] = k
-        j = k - start + 1
-        if j + 1 >= len(self._shape) or self._shape[j] <= 0.0:
-            return np.zeros(2)
-        return external * (self._shape[j + 1] / self._shape[j])
 
 
 ARM_AGENTS = {cls.name: cls for cls in (MinJerkAgent, FeedbackAgent, InformedAgent, ZeroAgent)}

@@ -457,6 +457,11 @@ class ArmGainExtractor(nn.Module):
     reach needs grows with its size while the observed errors are in units of A) and, with
     ``time_scaling=c``, divided by ``(tau + c)^(3-k)`` for derivative k, as the point mass's.
     The critic is an MLP of the observation and the clock's features.
+
+    ``memory`` names the event features of ``envs.arm_memory.ArmEventFeatures`` that follow
+    the arm's observation, in its order: ``hedge`` (2, gained as the hand's position) and
+    ``push`` (2, gained as its acceleration) join the state ``x``, the flag ``jumped`` the
+    context.
     """
 
     def __init__(
@@ -467,13 +472,17 @@ class ArmGainExtractor(nn.Module):
         state_dependent_std: bool = False,
         time_features: int = 0,
         time_scaling: float | None = None,
+        memory: tuple[str, ...] = (),
     ):
         from envs import arm_reach as ar
 
         super().__init__()
-        if obs_size != ar.OBS_SIZE:
+        self.memory = _check_arm_memory(memory)
+        size = ar.OBS_SIZE + sum(ARM_MEMORY_SIZES[name] for name in self.memory)
+        if obs_size != size:
             raise ValueError(
-                f"observation size {obs_size} is not the arm's ({ar.OBS_SIZE}, envs.arm_reach)"
+                f"observation size {obs_size} is not the arm's ({ar.OBS_SIZE}, envs.arm_reach) "
+                f"with memory {self.memory} ({size})"
             )
         self.dim = 2
         self.outputs = 2 if state_dependent_std else 1
@@ -491,18 +500,24 @@ class ArmGainExtractor(nn.Module):
         self.state_slice = _as_slice(state)
         self.context_slices = (_as_slice(context[:4]), _as_slice(context[4:]))
         # the power of the time to go of each state entry (activations: none) and whether the
-        # amplitude multiplies it (the hand's errors)
+        # amplitude multiplies it (the hand's errors, and the memory's blocks)
         powers = [0.0, 0.0, 3.0, 3.0, 2.0, 2.0, 1.0, 1.0]
+        memory_blocks = [name for name in self.memory if name in ARM_MEMORY_POWERS]
+        for name in memory_blocks:
+            powers += [ARM_MEMORY_POWERS[name]] * 2
+        self.memory_state = slice(ar.OBS_SIZE, ar.OBS_SIZE + 2 * len(memory_blocks))
+        self.memory_globals = slice(self.memory_state.stop, obs_size)
         self.register_buffer("negative_powers", -th.tensor(powers), persistent=False)
         self.register_buffer("hand", th.tensor([p > 0 for p in powers]), persistent=False)
         frequencies = _clock_frequencies(self.time_features)
         self.register_buffer("frequencies", frequencies, persistent=False)
-        self.n_state = len(state)
+        self.n_state = len(powers)
         gains = self.dim * self.n_state
         self.gain_rows = slice(0, gains)
         extra = self.dim * self.outputs  # the offsets b, then the log std offsets
+        flags = self.memory_globals.stop - self.memory_globals.start
         self.actor = _mlp(
-            [len(context) + 2 * self.time_features, *net_arch, gains + extra], activation
+            [len(context) + 2 * self.time_features + flags, *net_arch, gains + extra], activation
         )
         self.critic = _mlp([obs_size + 2 * self.time_features, *net_arch, 1], activation)
         self.latent_dim_pi = self.dim * self.outputs
@@ -510,6 +525,50 @@ class ArmGainExtractor(nn.Module):
 
     def heads(self) -> list[tuple[nn.Sequential, float]]:
         return [(self.actor, 0.01), (self.critic, 1.0)]
+
+    def state(self, obs: th.Tensor) -> th.Tensor:
+        """The entries ``x`` the gains act on (batch, n_state)."""
+        if self.memory_state.start == self.memory_state.stop:
+            return obs[:, self.state_slice]
+        return th.cat([obs[:, self.state_slice], obs[:, self.memory_state]], dim=1)
+
+    def widen_from(self, source: ArmGainExtractor, theirs: dict, ours: dict, prefix: str):
+        """Fill this extractor's entries of ``ours`` (a policy's state dict, edited in place)
+        from a memoryless one's ``theirs``: its law, with gains of 0 on the memory's blocks and
+        weights of 0 on its flags, so the policy starts as the source's; its critic, blind to
+        the memory. The names filled; [] when ``source`` is not a memoryless arm extractor of
+        the same shape."""
+        if source.memory or not self.memory or source.n_state != 8:
+            return []
+        names = {}
+        for net in ("actor", "critic"):
+            linear = [i for i, layer in enumerate(getattr(self, net)) if hasattr(layer, "weight")]
+            names[net] = [f"{prefix}{net}.{i}" for i in (linear[0], linear[-1])]
+        first_actor, last_actor = names["actor"]
+        first_critic = names["critic"][0]
+        for name in (first_actor, first_critic):
+            if ours[f"{name}.weight"].shape[0] != theirs[f"{name}.weight"].shape[0]:
+                return []
+        obs_size = self.memory_state.start
+        filled = []
+        with th.no_grad():
+            mine, their = ours[f"{first_actor}.weight"], theirs[f"{first_actor}.weight"]
+            mine.zero_()
+            mine[:, : their.shape[1]] = their  # the flags come last in the actor's input
+            mine, their = ours[f"{first_critic}.weight"], theirs[f"{first_critic}.weight"]
+            mine.zero_()
+            mine[:, :obs_size] = their[:, :obs_size]  # the memory, between obs and clock
+            mine[:, self.memory_globals.stop :] = their[:, obs_size:]
+            for suffix in ("weight", "bias"):
+                mine, their = ours[f"{last_actor}.{suffix}"], theirs[f"{last_actor}.{suffix}"]
+                mine.zero_()
+                n, m = source.n_state, self.n_state
+                for d in range(self.dim):  # the gains, row d * n_state + entry
+                    mine[d * m : d * m + n] = their[d * n : (d + 1) * n]
+                mine[self.dim * m :] = their[self.dim * n :]  # the offsets and noise
+            filled += [f"{first_actor}.weight", f"{first_critic}.weight"]
+            filled += [f"{last_actor}.weight", f"{last_actor}.bias"]
+        return filled  # the tensors of equal shape are copied by the caller
 
     def features(self, obs: th.Tensor) -> th.Tensor:
         """(batch, obs) -> (batch, 2F): sin and cos of pi f tau, f = 1..F."""
@@ -523,7 +582,10 @@ class ArmGainExtractor(nn.Module):
         offsets."""
         features = self.features(obs) if features is None else features
         joints, rest = self.context_slices
-        out = self.actor(th.cat([obs[:, joints], obs[:, rest], features], dim=1))
+        inputs = [obs[:, joints], obs[:, rest], features]
+        if self.memory_globals.start < self.memory_globals.stop:
+            inputs.append(obs[:, self.memory_globals])
+        out = self.actor(th.cat(inputs, dim=1))
         amplitude = obs[:, self.amplitude_index, None]
         scale = th.where(self.hand, amplitude, 1.0)
         if self.time_scaling is not None:
@@ -534,7 +596,7 @@ class ArmGainExtractor(nn.Module):
 
     def forward_actor(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
         gains, rest = self.gains(obs, features)
-        mean = (gains * obs[:, None, self.state_slice]).sum(dim=2) + rest[:, : self.dim]
+        mean = (gains * self.state(obs)[:, None, :]).sum(dim=2) + rest[:, : self.dim]
         return th.cat([mean, rest[:, self.dim :]], dim=1)
 
     def forward_critic(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
@@ -546,6 +608,25 @@ class ArmGainExtractor(nn.Module):
         return self.forward_actor(obs, features), self.forward_critic(obs, features)
 
 
+#: Entries each event feature of ``envs.arm_memory`` adds to the arm's observation.
+ARM_MEMORY_SIZES = {"hedge": 2, "push": 2, "jumped": 1}
+#: The power of the time to go that divides the gain of each per-axis feature.
+ARM_MEMORY_POWERS = {"hedge": 3.0, "push": 1.0}
+
+
+def _check_arm_memory(value) -> tuple[str, ...]:
+    names = (value,) if isinstance(value, str) else tuple(value or ())
+    order = tuple(ARM_MEMORY_SIZES)
+    if any(name not in ARM_MEMORY_SIZES for name in names) or list(names) != sorted(
+        set(names), key=order.index
+    ):
+        raise ValueError(
+            f"memory must name event features of envs.arm_memory among {order}, each once and "
+            f"in that order (the layout of ArmEventFeatures), got {value!r}"
+        )
+    return names
+
+
 class ArmGainPolicy(_HeadlessPolicy):
     """PPO policy for the arm whose actor is a feedback law with posture- and time-varying gains
     (:class:`ArmGainExtractor`): the arm's analogue of ``AxisSharedPolicy(actor="gain")``.
@@ -554,8 +635,20 @@ class ArmGainPolicy(_HeadlessPolicy):
     the hand's errors and the activations with gains that depend on the posture (Jacobian, mass
     matrix) and the time to go (Hoff & Arbib's law), plus velocity terms (Coriolis, damping) in
     the offsets; this actor has that form. Keyword arguments as ``AxisSharedPolicy``'s, without
-    ``actor``. Observations must be the arm's own (not normalised: the gains act on them).
+    ``actor``, and ``memory``: the event features the observation carries after the arm's own
+    (``envs.arm_memory.ArmEventFeatures``: ``("hedge", "jumped")`` on the target jumps,
+    ``("push",)`` on the pushes). Observations must be the arm's own (not normalised: the
+    gains act on them).
     """
+
+    def __init__(self, *args: Any, memory: tuple[str, ...] = (), **kwargs: Any):
+        self.memory = _check_arm_memory(memory)
+        super().__init__(*args, **kwargs)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(memory=self.memory)
+        return data
 
     def _build_mlp_extractor(self) -> None:
         self.mlp_extractor = ArmGainExtractor(
@@ -565,6 +658,7 @@ class ArmGainPolicy(_HeadlessPolicy):
             self.state_dependent_std,
             self.time_features,
             self.time_scaling,
+            self.memory,
         )
 
 

@@ -39,7 +39,11 @@ from agents.paths import (
     latest_checkpoint,
 )
 from agents.zoo_format import parse_normalize, resolve_wrapper
+from envs.arm_memory import ArmEventFeatures, ArmEventMemory
 from envs.memory import EventFeatures, PointEventMemory
+
+#: The event-memory wrappers the agent applies itself, and the memory each keeps.
+MEMORY_WRAPPERS = {EventFeatures: PointEventMemory, ArmEventFeatures: ArmEventMemory}
 
 
 def default_model_dir(env_id: str) -> Path:
@@ -160,9 +164,10 @@ class PPOAgent:
             None when observations were not normalised.
         env_id, env_kwargs: the task the policy was trained on (from the run's config).
         env_wrapper: the run's ``env_wrapper`` (from its config): with
-            ``envs.memory.EventFeatures`` the agent keeps the event memory itself, one row per
-            row of the batches it is given, fed by its own actions (so it acts on the raw env,
-            one call per step, as every agent); any other wrapper is refused (ValueError).
+            ``envs.memory.EventFeatures`` or ``envs.arm_memory.ArmEventFeatures`` the agent
+            keeps the event memory itself, one row per row of the batches it is given, fed by
+            its own actions (so it acts on the raw env, one call per step, as every agent); any
+            other wrapper is refused (ValueError).
     """
 
     name = "ppo"
@@ -177,13 +182,15 @@ class PPOAgent:
         env_wrapper: Any = None,
     ):
         wrapper = resolve_wrapper(env_wrapper)
-        if wrapper not in (None, EventFeatures):
+        if wrapper is not None and wrapper not in MEMORY_WRAPPERS:
             raise ValueError(
-                f"agent 'ppo' applies env_wrapper envs.memory.EventFeatures itself, not "
+                "agent 'ppo' applies env_wrapper envs.memory.EventFeatures and "
+                f"envs.arm_memory.ArmEventFeatures itself, not "
                 f"{env_wrapper!r}: evaluate that policy on the wrapped env with its own "
                 "model.predict"
             )
         self.memory_config = None
+        self.memory_class = MEMORY_WRAPPERS.get(wrapper)
         if wrapper is not None:
             import gymnasium as gym
 
@@ -302,5 +309,5 @@ class PPOAgent:
     def _with_memory(self, observation: np.ndarray) -> np.ndarray:
         """The batch (B, obs) with the event features of its rows' episodes so far."""
         if self.memory is None or self.memory.rows != len(observation):
-            self.memory = PointEventMemory(self.memory_config, len(observation))
+            self.memory = self.memory_class(self.memory_config, len(observation))
         return self.memory.augment(observation, self.memory.observe(observation))

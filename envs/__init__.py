@@ -19,6 +19,7 @@ from envs.analytic import (
     peak_to_mean_speed_ratio,
     quintic_to_rest,
 )
+from envs.arm_memory import ArmEventFeatures as ArmEventFeatures
 from envs.memory import EventFeatures as EventFeatures
 from envs.registration import ARM_ENV_IDS, ENV_IDS, POINT_ENV_IDS, register_suite
 from envs.tasks import TASKS, TaskSpec, register_task, task_spec
@@ -29,6 +30,7 @@ register_suite()
 
 __all__ = [
     "ARM_ENV_IDS",
+    "ArmEventFeatures",
     "ENV_IDS",
     "EventFeatures",
     "POINT_ENV_IDS",

@@ -65,8 +65,9 @@ def reach_direction(position_error: np.ndarray) -> np.ndarray:
     return np.where(distance > 0, -position_error / safe, 0.0)
 
 
-def event_layout(config: PointReachConfig) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """(per-axis features, global features) a task's memory adds, in observation order.
+def event_layout(config: Any) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(per-axis features, global features) a task's memory adds, in observation order (a
+    point-mass or arm configuration: its ``target_jump`` and ``perturbation``).
 
     ValueError for a task without a target jump or a push: its observation is Markov.
     """
@@ -258,7 +259,7 @@ def _point_config(env: Any) -> PointReachConfig:
     return config
 
 
-class EventFeatures(gym.ObservationWrapper):
+class EventFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """The point-mass observation with the event features of :class:`PointEventMemory` inserted
     before the clock (see the module docstring). Rewards, ``info`` and the env's dynamics are
     untouched: ``info["metrics"]`` scores the same movement.
@@ -268,6 +269,7 @@ class EventFeatures(gym.ObservationWrapper):
 
     def __init__(self, env: gym.Env):
         super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self)
         self.memory = PointEventMemory(_point_config(env), 1)
         self.observation_space = self.memory.observation_space(env.observation_space)
 

@@ -135,6 +135,35 @@ MinJerk/ArmReach-TargetJump-v0: &arm_variant
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm_variant
 
+# Experiments, not yet the `ppo` rows: each arm variant's stage 2 with the event memory
+# (envs.arm_memory.ArmEventFeatures), warm-started from the memoryless stage 1 with gains of 0
+# on the memory (docs/experiments.md).
+ArmReach-TargetJump-v0-memory:
+  <<: *arm_variant
+  env_id: MinJerk/ArmReach-TargetJump-v0
+  env_wrapper: envs.arm_memory.ArmEventFeatures
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0, memory=('hedge', 'jumped'))"
+
+ArmReach-Perturbed-v0-memory:
+  <<: *arm_variant
+  env_id: MinJerk/ArmReach-Perturbed-v0
+  env_wrapper: envs.arm_memory.ArmEventFeatures
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0, memory=('push',))"
+
+# The ArmReach-v0 recipe (MlpPolicy, normalised observations, two stages from scratch) on each
+# arm variant, with the event memory.
+ArmReach-TargetJump-v0-mlp-stage1: &arm_mlp_stage1
+  env_id: MinJerk/ArmReach-TargetJump-v0
+  base: MinJerk/ArmReach-v0
+  env_wrapper: envs.arm_memory.ArmEventFeatures
+  n_timesteps: !!float 5.5e6
+  learning_rate: lin_5e-4
+  train_env_kwargs: {}
+
+ArmReach-Perturbed-v0-mlp-stage1:
+  <<: *arm_mlp_stage1
+  env_id: MinJerk/ArmReach-Perturbed-v0
+
 # The target-jump arm's gain actor from scratch: stage 1 of both arm variants.
 ArmReach-TargetJump-v0-stage1: &arm_gain
   env_id: MinJerk/ArmReach-TargetJump-v0

@@ -61,7 +61,8 @@ def warm_start(policy, source: str | os.PathLike, action_scale: float | None = N
 
     ``source`` is a run or model folder (relative paths from the repository root). Tensors with
     the same name and shape are copied; ``log_std`` of another action size gets the source's
-    mean value (an axis-shared policy moves from 2-D to 3-D this way); the rest keeps its fresh
+    mean value (an axis-shared policy moves from 2-D to 3-D this way); a gain actor with event
+    memory takes a memoryless one's law with gains of 0 on the memory; the rest keeps its fresh
     initialisation. When this task's ``action_scale`` differs from the source task's (the
     point-mass variants use 4 and 8, the nominal tasks 2), the policy's mean action and noise
     are rescaled so that it starts with the same physical commands (``scale_actions``).
@@ -108,6 +109,10 @@ def _copy_parameters(policy, source_policy, source: str | os.PathLike) -> list[s
         if name != "log_std" and name in ours and ours[name].shape == value.shape
     ]
     copied += _memory_actor(policy, source_policy, theirs, ours)
+    mine = getattr(policy, "mlp_extractor", None)
+    if hasattr(mine, "widen_from"):  # an arm gain actor with memory from a memoryless one
+        copied += mine.widen_from(source_policy.mlp_extractor, theirs, ours, "mlp_extractor.")
+    copied = list(dict.fromkeys(copied))
     if not copied:
         raise ValueError(f"init_from {source}: no parameter of that policy fits this one")
     with th.no_grad():
