@@ -47,6 +47,7 @@ go and the control step; action = ``dim`` values. ``order`` is inferred from the
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -458,6 +459,11 @@ class ArmGainExtractor(nn.Module):
     ``time_scaling=c``, divided by ``(tau + c)^(3-k)`` for derivative k, as the point mass's.
     The critic is an MLP of the observation and the clock's features.
 
+    With ``invert_filter`` the law gives the activations wanted at the end of the control step,
+    ``w = G x + b``, and the command is the one that makes the activation filter land there,
+    ``(w - d act) / (1 - d)`` with ``d = exp(-h / tau)`` (the inversion the analytic arm agents
+    use): the filter's lag is then no part of what the gains must learn.
+
     ``memory`` names the event features of ``envs.arm_memory.ArmEventFeatures`` that follow
     the arm's observation, in its order: ``hedge`` (2, gained as the hand's position) and
     ``push`` (2, gained as its acceleration) join the state ``x``, the flag ``jumped`` the
@@ -473,11 +479,16 @@ class ArmGainExtractor(nn.Module):
         time_features: int = 0,
         time_scaling: float | None = None,
         memory: tuple[str, ...] = (),
+        invert_filter: bool = False,
     ):
         from envs import arm_reach as ar
 
         super().__init__()
         self.memory = _check_arm_memory(memory)
+        self.invert_filter = bool(invert_filter)
+        # the activation filter's factor over one control step (envs.arm_model, arm_config)
+        self.decay = math.exp(-ar.CONTROL_STEP / ar.am.ACTIVATION_TIME_CONSTANT)
+        self.activation_slice = ar.OBS_ACTIVATION
         size = ar.OBS_SIZE + sum(ARM_MEMORY_SIZES[name] for name in self.memory)
         if obs_size != size:
             raise ValueError(
@@ -597,6 +608,8 @@ class ArmGainExtractor(nn.Module):
     def forward_actor(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
         gains, rest = self.gains(obs, features)
         mean = (gains * self.state(obs)[:, None, :]).sum(dim=2) + rest[:, : self.dim]
+        if self.invert_filter:  # the law gives the activations wanted at the step's end
+            mean = (mean - self.decay * obs[:, self.activation_slice]) / (1.0 - self.decay)
         return th.cat([mean, rest[:, self.dim :]], dim=1)
 
     def forward_critic(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
@@ -635,19 +648,30 @@ class ArmGainPolicy(_HeadlessPolicy):
     the hand's errors and the activations with gains that depend on the posture (Jacobian, mass
     matrix) and the time to go (Hoff & Arbib's law), plus velocity terms (Coriolis, damping) in
     the offsets; this actor has that form. Keyword arguments as ``AxisSharedPolicy``'s, without
-    ``actor``, and ``memory``: the event features the observation carries after the arm's own
+    ``actor``, and ``invert_filter`` (the law gives the activations wanted, see
+    :class:`ArmGainExtractor`) and ``memory``: the event features the observation carries after
+    the arm's own
     (``envs.arm_memory.ArmEventFeatures``: ``("hedge", "jumped")`` on the target jumps,
     ``("push",)`` on the pushes). Observations must be the arm's own (not normalised: the
     gains act on them).
     """
 
-    def __init__(self, *args: Any, memory: tuple[str, ...] = (), **kwargs: Any):
+    def __init__(
+        self,
+        *args: Any,
+        memory: tuple[str, ...] = (),
+        invert_filter: bool = False,
+        **kwargs: Any,
+    ):
         self.memory = _check_arm_memory(memory)
+        if not isinstance(invert_filter, bool):
+            raise ValueError(f"invert_filter must be True or False, got {invert_filter!r}")
+        self.invert_filter = invert_filter
         super().__init__(*args, **kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(memory=self.memory)
+        data.update(memory=self.memory, invert_filter=self.invert_filter)
         return data
 
     def _build_mlp_extractor(self) -> None:
@@ -659,6 +683,7 @@ class ArmGainPolicy(_HeadlessPolicy):
             self.time_features,
             self.time_scaling,
             self.memory,
+            self.invert_filter,
         )
 
 

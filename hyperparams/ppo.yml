@@ -76,18 +76,21 @@ MinJerk/ArmReach-v0: &arm
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0)"
 
 # The arm's gain actor (raw observations: its gains act on them), with a small exploration
-# noise. Stage 2 of two: recipes.yml starts it from ArmReach-TargetJump-v0-stage1 (from scratch).
+# noise, reading the event memory (envs.arm_memory: the hedge and the jump flag). Stage 2 of two:
+# recipes.yml starts it from ArmReach-TargetJump-v0-stage1 (from scratch, memoryless).
 MinJerk/ArmReach-TargetJump-v0: &arm_gain
   <<: *arm
   n_timesteps: !!float 1e6
   policy: agents.policies.ArmGainPolicy
+  env_wrapper: envs.arm_memory.ArmEventFeatures
   normalize: "{'norm_obs': False, 'norm_reward': True}"
   learning_rate: lin_5e-5
-  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0)"
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0, memory=('hedge', 'jumped'))"
 
-# The target-jump arm's stage 1 fine-tuned on the pushes (recipes.yml).
+# The target-jump arm's stage 1 fine-tuned on the pushes (recipes.yml), reading the push memory.
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm_gain
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0, memory=('push',))"
 
 # The least-endpoint-variance point mass (envs.costs): the 1-D recipe, stage 2 of two
 # (recipes.yml: from PointReach1D-Variance-v0-stage1).

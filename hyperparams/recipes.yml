@@ -122,9 +122,10 @@ MinJerk/ArmReach-v0:
   train_env_kwargs:
     terminal_weight: 1000.0
 
-# The arm variants, two stages with no analytic teacher: the target-jump arm's gain actor from
-# scratch (ArmReach-TargetJump-v0-stage1, below), then on each variant a critic warm-up with the
-# actor frozen, a ramp of the learning rate and PPO at the training-only weight 1000.
+# The arm variants, two stages with no analytic teacher: the target-jump arm's memoryless gain
+# actor from scratch (ArmReach-TargetJump-v0-stage1, below), then on each variant the event
+# memory (ppo.yml's env_wrapper; its gains start at 0), a critic warm-up with the actor frozen,
+# a ramp of the learning rate and PPO at the training-only weight 1000.
 MinJerk/ArmReach-TargetJump-v0: &arm_variant
   init_from: models/ArmReach-TargetJump-v0-stage1
   critic_warmup: !!float 2e5
@@ -134,35 +135,6 @@ MinJerk/ArmReach-TargetJump-v0: &arm_variant
 
 MinJerk/ArmReach-Perturbed-v0:
   <<: *arm_variant
-
-# Experiments, not yet the `ppo` rows: each arm variant's stage 2 with the event memory
-# (envs.arm_memory.ArmEventFeatures), warm-started from the memoryless stage 1 with gains of 0
-# on the memory (docs/experiments.md).
-ArmReach-TargetJump-v0-memory:
-  <<: *arm_variant
-  env_id: MinJerk/ArmReach-TargetJump-v0
-  env_wrapper: envs.arm_memory.ArmEventFeatures
-  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0, memory=('hedge', 'jumped'))"
-
-ArmReach-Perturbed-v0-memory:
-  <<: *arm_variant
-  env_id: MinJerk/ArmReach-Perturbed-v0
-  env_wrapper: envs.arm_memory.ArmEventFeatures
-  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, state_dependent_std=True, time_features=16, time_scaling=1.0, memory=('push',))"
-
-# The ArmReach-v0 recipe (MlpPolicy, normalised observations, two stages from scratch) on each
-# arm variant, with the event memory.
-ArmReach-TargetJump-v0-mlp-stage1: &arm_mlp_stage1
-  env_id: MinJerk/ArmReach-TargetJump-v0
-  base: MinJerk/ArmReach-v0
-  env_wrapper: envs.arm_memory.ArmEventFeatures
-  n_timesteps: !!float 5.5e6
-  learning_rate: lin_5e-4
-  train_env_kwargs: {}
-
-ArmReach-Perturbed-v0-mlp-stage1:
-  <<: *arm_mlp_stage1
-  env_id: MinJerk/ArmReach-Perturbed-v0
 
 # The target-jump arm's gain actor from scratch: stage 1 of both arm variants.
 ArmReach-TargetJump-v0-stage1: &arm_gain
@@ -177,6 +149,13 @@ ArmReach-TargetJump-v0-stage1: &arm_gain
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0, state_dependent_std=True, time_features=16, time_scaling=1.0)"
   train_env_kwargs:
     terminal_weight: 1000.0
+
+# An experiment: stage 1 with the law giving the activations wanted at the step's end, the
+# command inverting the activation filter (ArmGainPolicy's invert_filter; docs/experiments.md).
+ArmReach-TargetJump-v0-stage1-inverted:
+  <<: *arm_gain
+  learning_rate: lin_1e-4
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0, state_dependent_std=True, time_features=16, time_scaling=1.0, invert_filter=True)"
 
 # An experiment, not the `ppo` row: the gain actor cloned from the `informed` agent (200
 # episodes of its commands with noise 0.05), then PPO (a critic warm-up with the actor frozen,

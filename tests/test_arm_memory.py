@@ -181,3 +181,49 @@ def test_a_tiny_arm_memory_run_saves_loads_resumes_and_evaluates(tmp_path):
     training.train(PUSH, timesteps=512, resume=run, evaluate=True, **common)
     assert PPOAgent.load(run).model.num_timesteps >= 512
     assert (run / "evaluation.json").is_file()
+
+
+def test_an_mlp_policy_with_the_memory_starts_as_the_plain_policy_it_is_warm_started_from():
+    """SB3's MlpPolicy, warm-started from one on the plain observation: weights of 0 on the
+    appended features, so the same action distribution and value whatever the memory says."""
+    from stable_baselines3 import PPO
+
+    th.manual_seed(0)
+    env = ArmEventFeatures(gym.make(JUMP))
+    kwargs = dict(net_arch=[16, 16], log_std_init=-3.0)
+    source = PPO("MlpPolicy", gym.make(JUMP), policy_kwargs=kwargs, device="cpu").policy
+    policy = PPO("MlpPolicy", env, policy_kwargs=kwargs, device="cpu").policy
+    names = _copy_parameters(policy, source, "source")
+    assert "mlp_extractor.policy_net.0.weight" in names
+    assert "mlp_extractor.value_net.0.weight" in names
+    obs, _ = env.reset(seed=2)
+    batch = np.stack([obs, obs])
+    batch[1, OBS_SIZE:] = [0.3, -0.2, 1.0]
+    with th.no_grad():
+        mine = policy.get_distribution(th.as_tensor(batch)).distribution
+        theirs = source.get_distribution(th.as_tensor(batch[:, :OBS_SIZE])).distribution
+        th.testing.assert_close(mine.mean, theirs.mean)
+        th.testing.assert_close(mine.stddev, theirs.stddev)
+        th.testing.assert_close(
+            policy.predict_values(th.as_tensor(batch)),
+            source.predict_values(th.as_tensor(batch[:, :OBS_SIZE])),
+        )
+
+
+def test_the_observation_moments_of_a_plain_run_start_the_memory_run_s_on_its_entries(tmp_path):
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from agents.paths import STATS_FILE
+    from agents.training.init_from import warm_start_statistics
+
+    plain = VecNormalize(DummyVecEnv([lambda: gym.make(JUMP)]))
+    plain.reset()
+    for _ in range(5):
+        plain.step(np.array([[0.1, -0.1]]))
+    plain.save(tmp_path / STATS_FILE)
+    wrapped = VecNormalize(DummyVecEnv([lambda: ArmEventFeatures(gym.make(JUMP))]))
+    assert warm_start_statistics(wrapped, tmp_path)
+    np.testing.assert_array_equal(wrapped.obs_rms.mean[:OBS_SIZE], plain.obs_rms.mean)
+    np.testing.assert_array_equal(wrapped.obs_rms.var[:OBS_SIZE], plain.obs_rms.var)
+    np.testing.assert_array_equal(wrapped.obs_rms.mean[OBS_SIZE:], 0.0)
+    np.testing.assert_array_equal(wrapped.obs_rms.var[OBS_SIZE:], 1.0)

@@ -132,7 +132,9 @@ FROZEN = {
         **PPO_DEFAULT,
         "policy": "agents.policies.ArmGainPolicy",
         "policy_kwargs": "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, "
-        "state_dependent_std=True, time_features=16, time_scaling=1.0)",
+        "state_dependent_std=True, time_features=16, time_scaling=1.0, "
+        "memory=('hedge', 'jumped'))",
+        "env_wrapper": "envs.arm_memory.ArmEventFeatures",
         "n_timesteps": 1e6,
         "n_envs": 16,
         "n_steps": 128,

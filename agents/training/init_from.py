@@ -25,7 +25,9 @@ def source_folder(source: str | os.PathLike) -> Path:
 
 def warm_start_statistics(venv, source: str | os.PathLike) -> bool:
     """Start ``venv`` (a VecNormalize) from the source run's reward scale (and its observation
-    moments when they have the same shape); False if the source has no statistics."""
+    moments when they have the same shape, or on the entries of the source's observation when
+    this one appends entries to it: the new ones start at mean 0 and variance 1); False if the
+    source has no statistics."""
     path = source_folder(source) / STATS_FILE
     if not path.is_file():
         return False
@@ -35,6 +37,11 @@ def warm_start_statistics(venv, source: str | os.PathLike) -> bool:
     if getattr(venv, "norm_obs", False) and getattr(theirs, "norm_obs", False):
         if theirs.obs_rms.mean.shape == venv.obs_rms.mean.shape:
             venv.obs_rms = copy.deepcopy(theirs.obs_rms)
+        elif appended_entries(venv.observation_space, theirs.observation_space):
+            n = theirs.obs_rms.mean.shape[0]
+            venv.obs_rms.mean[:n] = theirs.obs_rms.mean
+            venv.obs_rms.var[:n] = theirs.obs_rms.var
+            venv.obs_rms.count = theirs.obs_rms.count
     return True
 
 
@@ -82,6 +89,12 @@ def warm_start(policy, source: str | os.PathLike, action_scale: float | None = N
             f"init_from {source}: its policy has time_scaling={theirs_scaling}, this one "
             f"{ours_scaling}; set the same time_scaling in policy_kwargs"
         )
+    theirs_filter = getattr(source_policy, "invert_filter", False)
+    if theirs_filter != getattr(policy, "invert_filter", False):
+        raise ValueError(
+            f"init_from {source}: its policy has invert_filter={theirs_filter}, this one "
+            f"{not theirs_filter}; set the same invert_filter in policy_kwargs"
+        )
     copied = _copy_parameters(policy, source_policy, source)
     if action_scale is not None and (folder / CONFIG_FILE).is_file():
         config = yaml.safe_load((folder / CONFIG_FILE).read_text())
@@ -112,6 +125,7 @@ def _copy_parameters(policy, source_policy, source: str | os.PathLike) -> list[s
     mine = getattr(policy, "mlp_extractor", None)
     if hasattr(mine, "widen_from"):  # an arm gain actor with memory from a memoryless one
         copied += mine.widen_from(source_policy.mlp_extractor, theirs, ours, "mlp_extractor.")
+    copied += _appended_inputs(policy, source_policy, theirs, ours)
     copied = list(dict.fromkeys(copied))
     if not copied:
         raise ValueError(f"init_from {source}: no parameter of that policy fits this one")
@@ -126,6 +140,40 @@ def _copy_parameters(policy, source_policy, source: str | os.PathLike) -> list[s
             copied.append("log_std")
     policy.load_state_dict(ours)
     return copied
+
+
+def appended_entries(space, source_space) -> int:
+    """How many entries ``space`` (a Box) appends to ``source_space``: its first entries have
+    the source's shape of one axis and bounds; 0 when it does not extend it so."""
+    import numpy as np
+
+    shape, theirs = getattr(space, "shape", None), getattr(source_space, "shape", None)
+    if not shape or not theirs or len(shape) != 1 or len(theirs) != 1 or shape[0] <= theirs[0]:
+        return 0
+    n = theirs[0]
+    same = np.array_equal(space.low[:n], source_space.low)
+    return shape[0] - n if same and np.array_equal(space.high[:n], source_space.high) else 0
+
+
+def _appended_inputs(policy, source_policy, theirs: dict, ours: dict) -> list[str]:
+    """Fill the first layers of an SB3 ``MlpPolicy`` (actor and critic) whose observation
+    appends entries to the source's (an event memory's features): the source's weights on its
+    entries, 0 on the new ones, so it starts as the source's policy. The names filled."""
+    extra = appended_entries(policy.observation_space, source_policy.observation_space)
+    if not extra:
+        return []
+    filled = []
+    for net in ("policy_net", "value_net"):
+        name = f"mlp_extractor.{net}.0.weight"
+        if name not in ours or name not in theirs:
+            continue
+        mine, their = ours[name], theirs[name]
+        if mine.shape != (their.shape[0], their.shape[1] + extra):
+            continue
+        mine.zero_()
+        mine[:, : their.shape[1]] = their
+        filled.append(name)
+    return filled
 
 
 def _memory_actor(policy, source_policy, theirs: dict, ours: dict) -> list[str]:

@@ -19,7 +19,8 @@ hyperparams:
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0,
-    state_dependent_std=True, time_features=16, time_scaling=1.0)
+    state_dependent_std=True, time_features=16, time_scaling=1.0, memory=('push',))
+  env_wrapper: envs.arm_memory.ArmEventFeatures
   init_from: models/ArmReach-TargetJump-v0-stage1
   critic_warmup: 200000.0
   lr_warmup: 200000.0
