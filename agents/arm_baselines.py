@@ -251,7 +251,7 @@ class FeedbackAgent(ArmAgent):
             jerk[chosen] = replanning_control(3, state[:, chosen], 0.0, self.step, int(left))
         return jerk
 
-    def events(self, obs: ArmObservation, first: np.ndarray) -> dict[str, np.ndarray]:
+    def events(self, obs: ArmObservation) -> dict[str, np.ndarray]:
         """What the agent knows of the rows' events: ``push``, the external force's share of
         the hand acceleration (m/s^2, (B, 2)) it expects at the coming step; for ``feedback``
         the share observed now (on a task with pushes)."""
@@ -263,8 +263,7 @@ class FeedbackAgent(ArmAgent):
         target = am.forward_kinematics(obs.joint_angle) - obs.hand_error
         state = np.stack([obs.hand_error, obs.hand_velocity, obs.hand_acceleration])  # (3, B, 2)
         moving = obs.steps_left >= 1
-        first = episode_starts(obs.steps_left, obs.steps, episode_start)
-        events = self.events(obs, first)
+        events = self.events(obs)  # an episode starts where the time to go is 1
         jerk = self.hand_jerk(obs, state, moving, events)
         # The hand state the jerk gives after one step (exact for the chain of integrators).
         following = np.einsum("ij,jbd->ibd", self.phi, state) + self.gamma[:, None, None] * jerk
@@ -319,7 +318,7 @@ class InformedAgent(FeedbackAgent):
         cfg = self.config
         return jump_solution(3, steps, 1.0, self.HARD_TERMINAL_WEIGHT, cfg.target_jump)
 
-    def events(self, obs, first):
+    def events(self, obs):
         if not (self.config.target_jump or self.config.perturbation):
             return {}
         rows = len(obs.steps)

@@ -486,7 +486,8 @@ class ArmGainExtractor(nn.Module):
         super().__init__()
         self.memory = _check_arm_memory(memory)
         self.invert_filter = bool(invert_filter)
-        # the activation filter's factor over one control step (envs.arm_model, arm_config)
+        # the activation filter's factor over one control step, for the registered step and the
+        # model file's time constant (envs.arm_config.CONTROL_STEP, arm_model)
         self.decay = math.exp(-ar.CONTROL_STEP / ar.am.ACTIVATION_TIME_CONSTANT)
         self.activation_slice = ar.OBS_ACTIVATION
         size = ar.OBS_SIZE + sum(ARM_MEMORY_SIZES[name] for name in self.memory)
@@ -549,7 +550,7 @@ class ArmGainExtractor(nn.Module):
         weights of 0 on its flags, so the policy starts as the source's; its critic, blind to
         the memory. The names filled; [] when ``source`` is not a memoryless arm extractor of
         the same shape."""
-        if source.memory or not self.memory or source.n_state != 8:
+        if getattr(source, "memory", None) != () or not self.memory or source.n_state != 8:
             return []
         names = {}
         for net in ("actor", "critic"):
@@ -557,10 +558,20 @@ class ArmGainExtractor(nn.Module):
             names[net] = [f"{prefix}{net}.{i}" for i in (linear[0], linear[-1])]
         first_actor, last_actor = names["actor"]
         first_critic = names["critic"][0]
-        for name in (first_actor, first_critic):
-            if ours[f"{name}.weight"].shape[0] != theirs[f"{name}.weight"].shape[0]:
-                return []
         obs_size = self.memory_state.start
+        flags = self.memory_globals.stop - self.memory_globals.start
+        wanted = {  # their shape for each of ours that is widened
+            f"{first_actor}.weight": (0, -flags),
+            f"{first_critic}.weight": (0, obs_size - self.memory_globals.stop),
+            f"{last_actor}.weight": (self.dim * (source.n_state - self.n_state), 0),
+            f"{last_actor}.bias": (self.dim * (source.n_state - self.n_state),),
+        }
+        for name, change in wanted.items():
+            if name not in theirs or name not in ours:
+                return []
+            mine = tuple(ours[name].shape)
+            if tuple(theirs[name].shape) != tuple(m + c for m, c in zip(mine, change, strict=True)):
+                return []
         filled = []
         with th.no_grad():
             mine, their = ours[f"{first_actor}.weight"], theirs[f"{first_actor}.weight"]
@@ -588,7 +599,7 @@ class ArmGainExtractor(nn.Module):
     def gains(
         self, obs: th.Tensor, features: th.Tensor | None = None
     ) -> tuple[th.Tensor, th.Tensor]:
-        """(batch, obs) -> the gains on the state entries (batch, 2, 8) and the rest of the
+        """(batch, obs) -> the gains on the state entries (batch, 2, n_state) and the rest of the
         actor's outputs (batch, 2 [+ 2]): the offsets b, then (state_dependent_std) the log std
         offsets."""
         features = self.features(obs) if features is None else features

@@ -76,7 +76,8 @@ class ArmEventMemory:
 
     :meth:`observe` takes each row's observation (B, obs) and returns its features (B, F). A row
     starts afresh at an observation with time to go 1 (an episode's first). Met mid-episode
-    without the previous step (a gap), it takes the jump as seen and a push as not yet begun.
+    without the previous step (a gap), it takes the jump as seen, and a push under way then as
+    starting at that step.
     Observing the same step twice answers the same. :meth:`act` takes the actions and ignores
     them (the activations they make are observed), so the memory fits any agent's loop.
 

@@ -227,3 +227,24 @@ def test_the_observation_moments_of_a_plain_run_start_the_memory_run_s_on_its_en
     np.testing.assert_array_equal(wrapped.obs_rms.var[:OBS_SIZE], plain.obs_rms.var)
     np.testing.assert_array_equal(wrapped.obs_rms.mean[OBS_SIZE:], 0.0)
     np.testing.assert_array_equal(wrapped.obs_rms.var[OBS_SIZE:], 1.0)
+
+
+def test_a_source_of_another_kind_or_shape_is_not_widened():
+    """From an MlpPolicy nothing fits (a clear ValueError); from a gain actor of other sizes
+    the memory's layers keep their fresh initialisation instead of failing on a shape."""
+    from stable_baselines3 import PPO
+
+    mlp = PPO("MlpPolicy", gym.make(JUMP), device="cpu").policy
+    with pytest.raises(ValueError, match="no parameter"):
+        _copy_parameters(_policy(JUMP, MEMORY[JUMP]), mlp, "mlp")
+    env = gym.make(JUMP)
+    other = ArmGainPolicy(
+        env.observation_space,
+        env.action_space,
+        lambda _: 1e-4,
+        net_arch=[16, 16],
+        time_features=3,
+        time_scaling=1.0,
+    )
+    names = _copy_parameters(_policy(JUMP, MEMORY[JUMP]), other, "other")
+    assert "mlp_extractor.actor.0.weight" not in names

@@ -26,8 +26,9 @@ def source_folder(source: str | os.PathLike) -> Path:
 def warm_start_statistics(venv, source: str | os.PathLike) -> bool:
     """Start ``venv`` (a VecNormalize) from the source run's reward scale (and its observation
     moments when they have the same shape, or on the entries of the source's observation when
-    this one appends entries to it: the new ones start at mean 0 and variance 1); False if the
-    source has no statistics."""
+    this one appends entries to it: the new ones start at mean 0 and variance 1, and with the
+    source's sample count behind them they stay near that, so they reach the policy about
+    raw, clipped to ``clip_obs``); False if the source has no statistics."""
     path = source_folder(source) / STATS_FILE
     if not path.is_file():
         return False
