@@ -248,3 +248,28 @@ def test_a_source_of_another_kind_or_shape_is_not_widened():
     )
     names = _copy_parameters(_policy(JUMP, MEMORY[JUMP]), other, "other")
     assert "mlp_extractor.actor.0.weight" not in names
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", [JUMP, PUSH])
+def test_rows_out_of_step_a_repeated_step_and_a_gap(env_id):
+    """Rows of a batch that start at different steps get each its own episode's features; a
+    step observed twice answers the same; a row met mid-episode takes the jump as seen."""
+    seen, _, config = _episode(env_id, 1)
+    episode = seen[:, :OBS_SIZE]
+    alone = ArmEventMemory(config, 1)
+    expected = np.concatenate([alone.observe(row[None]) for row in episode])
+    memory = ArmEventMemory(config, 2)
+    lag = 7  # row 1 runs the same episode 7 steps behind row 0
+    for k in range(len(episode) - lag):
+        rows = np.stack([episode[k + lag], episode[k]]) if k else episode[[lag, 0]]
+        if k == 0:  # row 0 is met mid-episode (a gap); row 1 starts
+            got = memory.observe(rows)
+            np.testing.assert_array_equal(got[1], expected[0])
+            continue
+        got = memory.observe(rows)
+        np.testing.assert_array_equal(got[1], expected[k])
+        np.testing.assert_array_equal(memory.observe(rows), got)  # the same step again
+    if env_id == JUMP:
+        gap = ArmEventMemory(config, 1).observe(episode[None, 3])
+        assert gap[0, 2] == 1.0 and not gap[0, :2].any()
