@@ -37,15 +37,12 @@ Importing this module imports neither torch nor MuJoCo.
 
 from __future__ import annotations
 
-from typing import Any
-
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from envs import arm_model as am
 from envs.arm_config import ArmObservation, ArmReachConfig, decode_observation
-from envs.memory import event_layout, reach_direction
+from envs.memory import MemoryFeatures, event_layout, reach_direction
 
 __all__ = ["ArmEventFeatures", "ArmEventMemory", "external_share"]
 
@@ -111,8 +108,6 @@ class ArmEventMemory:
         self.reach = np.zeros((rows, 2))
         self.jumped = np.zeros(rows, dtype=bool)
         self.push_start = np.full(rows, -1, dtype=np.int64)  # -1: no push seen
-        #: the latest observation decoded (``observe`` keeps it for an agent on the memory)
-        self.decoded: ArmObservation | None = None
 
     @property
     def size(self) -> int:
@@ -175,7 +170,6 @@ class ArmEventMemory:
         """The features (B, F) of the rows' observations (B, obs), after updating their memory
         (``push`` in the observation's units, A/D^2)."""
         obs = decode_observation(self.config, observation)
-        self.decoded = obs
         named = self.observe_decoded(obs, rows)
         features = []
         for name in self.blocks:
@@ -203,17 +197,7 @@ class ArmEventMemory:
         return spaces.Box(low, high, dtype=np.float32)
 
 
-def _arm_config(env: Any) -> ArmReachConfig:
-    config = getattr(getattr(env, "unwrapped", env), "config", None)
-    if not isinstance(config, ArmReachConfig):
-        raise ValueError(
-            "ArmEventFeatures wraps an arm task (an env with an ArmReachConfig `config`), "
-            f"got {env!r}"
-        )
-    return config
-
-
-class ArmEventFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+class ArmEventFeatures(MemoryFeatures):
     """The arm's observation with the event features of :class:`ArmEventMemory` appended (see
     the module docstring). Rewards, ``info`` and the env's dynamics are untouched:
     ``info["metrics"]`` scores the same movement.
@@ -222,12 +206,6 @@ class ArmEventFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     ``env_wrapper: envs.arm_memory.ArmEventFeatures``.
     """
 
-    def __init__(self, env: gym.Env):
-        super().__init__(env)
-        gym.utils.RecordConstructorArgs.__init__(self)
-        self.memory = ArmEventMemory(_arm_config(env), 1)
-        self.observation_space = self.memory.observation_space(env.observation_space)
-
-    def observation(self, observation):
-        batch = np.asarray(observation)[None]
-        return self.memory.augment(batch, self.memory.observe(batch))[0]
+    memory_class = ArmEventMemory
+    config_class = ArmReachConfig
+    family = "an arm task"

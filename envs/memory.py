@@ -249,28 +249,26 @@ class PointEventMemory:
         return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
 
 
-def _point_config(env: Any) -> PointReachConfig:
-    config = getattr(getattr(env, "unwrapped", env), "config", None)
-    if not isinstance(config, PointReachConfig):
-        raise ValueError(
-            "EventFeatures wraps a point-mass task (an env with a PointReachConfig `config`), "
-            f"got {env!r}"
-        )
-    return config
+class MemoryFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """An env's observation with the event features of an event memory (``memory_class``, one
+    row) added, fed by the actions the env is given. Rewards, ``info`` and the env's dynamics
+    are untouched: ``info["metrics"]`` scores the same movement. A subclass names its memory,
+    the configuration class its env must have and the family's name (for the error)."""
 
-
-class EventFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
-    """The point-mass observation with the event features of :class:`PointEventMemory` inserted
-    before the clock (see the module docstring). Rewards, ``info`` and the env's dynamics are
-    untouched: ``info["metrics"]`` scores the same movement.
-
-    ``rl_zoo3`` applies it from a hyperparameter block: ``env_wrapper: envs.memory.EventFeatures``.
-    """
+    memory_class: type
+    config_class: type
+    family: str
 
     def __init__(self, env: gym.Env):
         super().__init__(env)
         gym.utils.RecordConstructorArgs.__init__(self)
-        self.memory = PointEventMemory(_point_config(env), 1)
+        config = getattr(getattr(env, "unwrapped", env), "config", None)
+        if not isinstance(config, self.config_class):
+            raise ValueError(
+                f"{type(self).__name__} wraps {self.family} (an env with a "
+                f"{self.config_class.__name__} `config`), got {env!r}"
+            )
+        self.memory = self.memory_class(config, 1)
         self.observation_space = self.memory.observation_space(env.observation_space)
 
     def step(self, action):
@@ -280,3 +278,16 @@ class EventFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     def observation(self, observation):
         batch = np.asarray(observation)[None]
         return self.memory.augment(batch, self.memory.observe(batch))[0]
+
+
+class EventFeatures(MemoryFeatures):
+    """The point-mass observation with the event features of :class:`PointEventMemory` inserted
+    before the clock (see the module docstring). Rewards, ``info`` and the env's dynamics are
+    untouched: ``info["metrics"]`` scores the same movement.
+
+    ``rl_zoo3`` applies it from a hyperparameter block: ``env_wrapper: envs.memory.EventFeatures``.
+    """
+
+    memory_class = PointEventMemory
+    config_class = PointReachConfig
+    family = "a point-mass task"
