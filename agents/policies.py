@@ -47,7 +47,6 @@ go and the control step; action = ``dim`` values. ``order`` is inferred from the
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -216,6 +215,36 @@ class AxisSharedExtractor(nn.Module):
     def heads(self) -> list[tuple[nn.Sequential, float]]:
         """The networks whose last layers get SB3's initial gains (policy 0.01, value 1)."""
         return [(self.actor, 0.01), (self.critic_axis, 1.0), (self.critic_full, 1.0)]
+
+    def widen_from(self, source: Any, theirs: dict, ours: dict, prefix: str) -> list[str]:
+        """Fill this gain actor with memory (``memory_powers``, ``memory_globals``) in ``ours``
+        (a policy's state dict, edited in place) from a memoryless one of the same order,
+        ``theirs``: the same gains on the state, 0 on the memory blocks, the globals' inputs at
+        0, so it starts as the source's law. The names filled; [] when the two are not of
+        that kind."""
+        if not all(getattr(e, "actor_kind", None) == "gain" for e in (self, source)):
+            return []
+        if self.order != source.order or source.gain_count != source.order:
+            return []
+        extra_gains, extra_inputs = self.gain_count - self.order, self.memory_globals
+        linear = [i for i, layer in enumerate(self.actor) if hasattr(layer, "weight")]
+        if not (extra_gains or extra_inputs) or len(linear) < 2:
+            return []
+        first = f"{prefix}actor.{linear[0]}.weight"
+        last = f"{prefix}actor.{linear[-1]}"
+        if ours[first].shape != (theirs[first].shape[0], theirs[first].shape[1] + extra_inputs):
+            return []
+        filled = [first]
+        ours[first].zero_()
+        ours[first][:, extra_inputs:] = theirs[first]  # the globals come first in the clock
+        for name in (f"{last}.weight", f"{last}.bias"):
+            if ours[name].shape[0] != theirs[name].shape[0] + extra_gains:
+                return []
+            ours[name].zero_()
+            ours[name][: self.order] = theirs[name][: self.order]  # the state's gains
+            ours[name][self.gain_count :] = theirs[name][self.order :]  # the noise offset
+            filled.append(name)
+        return filled
 
     def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
         # policies saved while the buffer was persistent carry it: it is derived, drop it
@@ -459,11 +488,6 @@ class ArmGainExtractor(nn.Module):
     ``time_scaling=c``, divided by ``(tau + c)^(3-k)`` for derivative k, as the point mass's.
     The critic is an MLP of the observation and the clock's features.
 
-    With ``invert_filter`` the law gives the activations wanted at the end of the control step,
-    ``w = G x + b``, and the command is the one that makes the activation filter land there,
-    ``(w - d act) / (1 - d)`` with ``d = exp(-h / tau)`` (the inversion the analytic arm agents
-    use): the filter's lag is then no part of what the gains must learn.
-
     ``memory`` names the event features of ``envs.arm_memory.ArmEventFeatures`` that follow
     the arm's observation, in its order: ``hedge`` (2, gained as the hand's position) and
     ``push`` (2, gained as its acceleration) join the state ``x``, the flag ``jumped`` the
@@ -479,17 +503,11 @@ class ArmGainExtractor(nn.Module):
         time_features: int = 0,
         time_scaling: float | None = None,
         memory: tuple[str, ...] = (),
-        invert_filter: bool = False,
     ):
         from envs import arm_reach as ar
 
         super().__init__()
         self.memory = _check_arm_memory(memory)
-        self.invert_filter = bool(invert_filter)
-        # the activation filter's factor over one control step, for the registered step and the
-        # model file's time constant (envs.arm_config.CONTROL_STEP, arm_model)
-        self.decay = math.exp(-ar.CONTROL_STEP / ar.am.ACTIVATION_TIME_CONSTANT)
-        self.activation_slice = ar.OBS_ACTIVATION
         size = ar.OBS_SIZE + sum(ARM_MEMORY_SIZES[name] for name in self.memory)
         if obs_size != size:
             raise ValueError(
@@ -619,8 +637,6 @@ class ArmGainExtractor(nn.Module):
     def forward_actor(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
         gains, rest = self.gains(obs, features)
         mean = (gains * self.state(obs)[:, None, :]).sum(dim=2) + rest[:, : self.dim]
-        if self.invert_filter:  # the law gives the activations wanted at the step's end
-            mean = (mean - self.decay * obs[:, self.activation_slice]) / (1.0 - self.decay)
         return th.cat([mean, rest[:, self.dim :]], dim=1)
 
     def forward_critic(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
@@ -659,30 +675,19 @@ class ArmGainPolicy(_HeadlessPolicy):
     the hand's errors and the activations with gains that depend on the posture (Jacobian, mass
     matrix) and the time to go (Hoff & Arbib's law), plus velocity terms (Coriolis, damping) in
     the offsets; this actor has that form. Keyword arguments as ``AxisSharedPolicy``'s, without
-    ``actor``, and ``invert_filter`` (the law gives the activations wanted, see
-    :class:`ArmGainExtractor`) and ``memory``: the event features the observation carries after
-    the arm's own
+    ``actor``, and ``memory``: the event features the observation carries after the arm's own
     (``envs.arm_memory.ArmEventFeatures``: ``("hedge", "jumped")`` on the target jumps,
     ``("push",)`` on the pushes). Observations must be the arm's own (not normalised: the
     gains act on them).
     """
 
-    def __init__(
-        self,
-        *args: Any,
-        memory: tuple[str, ...] = (),
-        invert_filter: bool = False,
-        **kwargs: Any,
-    ):
+    def __init__(self, *args: Any, memory: tuple[str, ...] = (), **kwargs: Any):
         self.memory = _check_arm_memory(memory)
-        if not isinstance(invert_filter, bool):
-            raise ValueError(f"invert_filter must be True or False, got {invert_filter!r}")
-        self.invert_filter = invert_filter
         super().__init__(*args, **kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(memory=self.memory, invert_filter=self.invert_filter)
+        data.update(memory=self.memory)
         return data
 
     def _build_mlp_extractor(self) -> None:
@@ -694,7 +699,6 @@ class ArmGainPolicy(_HeadlessPolicy):
             self.time_features,
             self.time_scaling,
             self.memory,
-            self.invert_filter,
         )
 
 

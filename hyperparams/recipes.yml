@@ -150,13 +150,6 @@ ArmReach-TargetJump-v0-stage1: &arm_gain
   train_env_kwargs:
     terminal_weight: 1000.0
 
-# An experiment: stage 1 with the law giving the activations wanted at the step's end, the
-# command inverting the activation filter (ArmGainPolicy's invert_filter; docs/experiments.md).
-ArmReach-TargetJump-v0-stage1-inverted:
-  <<: *arm_gain
-  learning_rate: lin_1e-4
-  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-3.0, state_dependent_std=True, time_features=16, time_scaling=1.0, invert_filter=True)"
-
 # An experiment, not the `ppo` row: the gain actor cloned from the `informed` agent (200
 # episodes of its commands with noise 0.05), then PPO (a critic warm-up with the actor frozen,
 # a ramp of the learning rate, weight 1000, log_std -5).

@@ -144,31 +144,3 @@ def test_gain_actor_can_represent_the_feedback_law():
             done = term or trunc
         errors.append(info["metrics"]["endpoint_error"])
     assert np.median(errors) < ar.POSITION_TOLERANCE
-
-
-def test_with_invert_filter_the_law_gives_the_activations_the_arm_reaches(tmp_path):
-    """The law's output w is where the activation filter lands after the step: the command
-    (w - d act) / (1 - d) is what MuJoCo's filter needs, from any activation."""
-    model = make_model(time_scaling=1.0, invert_filter=True, state_dependent_std=True)
-    wanted = np.array([0.05, -0.03])
-    extractor = model.policy.mlp_extractor
-    with th.no_grad():  # no gains, the offsets b the activations wanted
-        extractor.actor[-1].weight.zero_()
-        extractor.actor[-1].bias.zero_()
-        extractor.actor[-1].bias[extractor.gain_rows.stop : extractor.gain_rows.stop + 2] = (
-            th.as_tensor(wanted)
-        )
-    env = gym.make(ARM)
-    obs, _ = env.reset(seed=3)
-    obs, *_ = env.step(np.array([0.4, -0.2], dtype=np.float32))  # some activation to start
-    for _ in range(3):
-        action, _ = model.predict(obs, deterministic=True)
-        obs, *_ = env.step(action)
-        np.testing.assert_allclose(obs[ar.OBS_ACTIVATION], wanted, atol=1e-6)
-    with pytest.raises(ValueError, match="invert_filter"):
-        make_model(invert_filter=1)
-    from agents.training.init_from import warm_start
-
-    model.save(tmp_path / "model.zip")  # another law: a warm start across it is refused
-    with pytest.raises(ValueError, match="invert_filter"):
-        warm_start(make_model(time_scaling=1.0).policy, tmp_path)

@@ -90,12 +90,6 @@ def warm_start(policy, source: str | os.PathLike, action_scale: float | None = N
             f"init_from {source}: its policy has time_scaling={theirs_scaling}, this one "
             f"{ours_scaling}; set the same time_scaling in policy_kwargs"
         )
-    theirs_filter = getattr(source_policy, "invert_filter", False)
-    if theirs_filter != getattr(policy, "invert_filter", False):
-        raise ValueError(
-            f"init_from {source}: its policy has invert_filter={theirs_filter}, this one "
-            f"{not theirs_filter}; set the same invert_filter in policy_kwargs"
-        )
     copied = _copy_parameters(policy, source_policy, source)
     if action_scale is not None and (folder / CONFIG_FILE).is_file():
         config = yaml.safe_load((folder / CONFIG_FILE).read_text())
@@ -122,10 +116,10 @@ def _copy_parameters(policy, source_policy, source: str | os.PathLike) -> list[s
         for name, value in theirs.items()
         if name != "log_std" and name in ours and ours[name].shape == value.shape
     ]
-    copied += _memory_actor(policy, source_policy, theirs, ours)
     mine = getattr(policy, "mlp_extractor", None)
-    if hasattr(mine, "widen_from"):  # an arm gain actor with memory from a memoryless one
-        copied += mine.widen_from(source_policy.mlp_extractor, theirs, ours, "mlp_extractor.")
+    if hasattr(mine, "widen_from"):  # a gain actor with memory from a memoryless one
+        source = getattr(source_policy, "mlp_extractor", None)
+        copied += mine.widen_from(source, theirs, ours, "mlp_extractor.")
     copied += _appended_inputs(policy, source_policy, theirs, ours)
     copied = list(dict.fromkeys(copied))
     if not copied:
@@ -173,37 +167,5 @@ def _appended_inputs(policy, source_policy, theirs: dict, ours: dict) -> list[st
             continue
         mine.zero_()
         mine[:, : their.shape[1]] = their
-        filled.append(name)
-    return filled
-
-
-def _memory_actor(policy, source_policy, theirs: dict, ours: dict) -> list[str]:
-    """Fill the gain actor of a policy with memory (``memory_powers``, ``memory_globals``)
-    from a memoryless one of the same order: the same gains on the state, 0 on the memory
-    blocks, the globals' inputs at 0, so it starts as the source's law. The names it filled
-    (their entries of ``ours`` edited in place); [] when the two are not of that kind."""
-    mine = getattr(policy, "mlp_extractor", None)
-    source = getattr(source_policy, "mlp_extractor", None)
-    if not all(getattr(e, "actor_kind", None) == "gain" for e in (mine, source)):
-        return []
-    if mine.order != source.order or source.gain_count != source.order:
-        return []
-    extra_gains, extra_inputs = mine.gain_count - mine.order, mine.memory_globals
-    linear = [i for i, layer in enumerate(mine.actor) if hasattr(layer, "weight")]
-    if not (extra_gains or extra_inputs) or len(linear) < 2:
-        return []
-    first = f"mlp_extractor.actor.{linear[0]}.weight"
-    last = f"mlp_extractor.actor.{linear[-1]}"
-    if ours[first].shape != (theirs[first].shape[0], theirs[first].shape[1] + extra_inputs):
-        return []
-    filled = [first]
-    ours[first].zero_()
-    ours[first][:, extra_inputs:] = theirs[first]  # the globals come first in the clock
-    for name in (f"{last}.weight", f"{last}.bias"):
-        if ours[name].shape[0] != theirs[name].shape[0] + extra_gains:
-            return []
-        ours[name].zero_()
-        ours[name][: mine.order] = theirs[name][: mine.order]  # the state's gains
-        ours[name][mine.gain_count :] = theirs[name][mine.order :]  # the noise offset
         filled.append(name)
     return filled
