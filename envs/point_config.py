@@ -53,7 +53,8 @@ class PointReachConfig(KeywordConfig):
     :meth:`from_kwargs` builds the configuration from the environment's flat keywords.
     ``cost`` is what the cost term scores (``envs.costs``: ``"jerk"``, the ``cost_order``-th
     derivative, or ``"variance"``, the endpoint variance over ``variance_hold`` s after the
-    movement); ``command_noise`` is k of the signal-dependent noise on the command.
+    movement); ``command_noise`` is k of the signal-dependent noise on the command;
+    ``kick_spread`` and ``kick_window`` make a kick of the state (:meth:`kick_bounds`).
     """
 
     WEIGHTS: ClassVar[RewardWeights] = RewardWeights(terminal_weight=1000.0)
@@ -72,6 +73,8 @@ class PointReachConfig(KeywordConfig):
     cost: str = COSTS["point"][0]
     command_noise: float = 0.0
     variance_hold: float = VARIANCE_HOLD
+    kick_spread: float = 0.0
+    kick_window: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         checks.integer("dim", self.dim, 1, 3)
@@ -116,6 +119,12 @@ class PointReachConfig(KeywordConfig):
         control_steps(
             checks.nonnegative("variance_hold", self.variance_hold), h, "variance_hold", 0
         )
+        spread = checks.nonnegative("kick_spread", self.kick_spread)
+        if spread > 1.0:
+            raise ValueError(f"kick_spread must be in [0, 1], got {self.kick_spread}")
+        klo, khi = checks.interval("kick_window", self.kick_window, 0.0)
+        if khi >= 1.0:
+            raise ValueError(f"kick_window must lie in [0, 1), got {self.kick_window!r}")
 
     def steps_for(self, duration: float, name: str = "duration") -> int:
         """Number of control steps of a movement of ``duration`` s (a whole number >= order)."""
@@ -140,6 +149,27 @@ class PointReachConfig(KeywordConfig):
         slope = pulse.force / (POINT_MASS * pulse.ramp)
         return np.concatenate([np.full(ramp, slope), np.zeros(hold), np.full(ramp, -slope)])
 
+    def kick_bounds(self) -> np.ndarray:
+        """Half-widths (n - 1,) of the kick of the state's derivatives 1..n-1, units A/D^k.
+
+        With ``kick_spread`` s > 0, at a step drawn uniform in ``kick_window`` (fractions of
+        D; step 0 is a start in motion) each coordinate of the k-th derivative jumps by a
+        uniform draw in +-s P_k, P_k the peak |k-th derivative| of the optimal rest-to-rest
+        movement (1.875 A/D and 5.77 A/D^2 for jerk), so that training meets states off the
+        rest-to-rest path. All 0 by default (no kick).
+        """
+        n = self.cost_order
+        s = np.linspace(0.0, 1.0, 2001)
+        shape = min_derivative_shape(n, s)
+        return self.kick_spread * np.abs(shape[1:n]).max(axis=1)
+
+    def kick_steps(self, u: np.ndarray, steps: np.ndarray) -> np.ndarray:
+        """The step of each episode's kick (B,) from uniforms ``u`` (B,): the state jumps
+        after that many steps (0: at the start), within ``kick_window`` and before the end."""
+        lo, hi = self.kick_window
+        step = np.rint((lo + (hi - lo) * np.asarray(u)) * steps).astype(np.int64)
+        return np.minimum(step, np.asarray(steps) - 1)
+
     def pulse_input_bound(self) -> float:
         """The largest jerk the pulse adds in units of A and D (the pulse's slope, scaled for
         the longest and shortest movement): its inputs satisfy |w| <= W."""
@@ -152,7 +182,9 @@ class PointReachConfig(KeywordConfig):
 
         In units of A and D, |u| <= U = action_scale * peak (times 1 + ``NOISE_CLIP`` k with
         command noise) and the pulse adds at most W, so
-        |e_k(t)| <= E_k + (U + W) / (n - k)! over t <= 1, with E_0 = 1 (3 after a jump).
+        |e_k(t)| <= E_k + (U + W) / (n - k)! over t <= 1, with E_0 = 1 (3 after a jump) and,
+        with a kick, S_j / (j - k)! added for each kicked derivative j >= k
+        (:meth:`kick_bounds`; a kick propagates over at most D).
         """
         n = self.cost_order
         drive = self.action_scale * peak_normalised_input(n)
@@ -162,7 +194,10 @@ class PointReachConfig(KeywordConfig):
         start_error = 3.0 if self.target_jump else 1.0
         bounds = [start_error + drive / factorial(n)]
         bounds += [drive / factorial(n - k) for k in range(1, n)]
-        for k in range(n):  # E_0 carried into higher derivatives adds nothing (rest start)
+        moving = np.concatenate([[0.0], self.kick_bounds()])
+        for k in range(n):
+            bounds[k] += sum(moving[j] / factorial(j - k) for j in range(max(k, 1), n))
+        for k in range(n):  # E_0 carried into higher derivatives adds nothing (a position error)
             bounds[k] = bounds[k] * 1.5 + 1.0  # margin for round-off and float32
         return np.asarray(bounds)
 

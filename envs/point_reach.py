@@ -156,6 +156,14 @@ class PointReachEnv(HorizonSpec, gym.Env):
       reset after the episode's draws from ``self.np_random``. Needs no jump or pulse.
     - ``variance_hold=0.5``: the hold H (s, whole control steps) after D over which the
       variance is summed (the command is 0 there).
+    - ``kick_spread=0.0``, ``kick_window=(0.0, 0.0)``: a training option that shows a learner
+      states off the rest-to-rest path (the benchmark scores none). With s = ``kick_spread``
+      in (0, 1], after a number of steps drawn uniform in ``kick_window`` (fractions of D in
+      [0, 1); 0 steps: a start in motion) each coordinate of the state's velocity,
+      acceleration, ... (derivatives 1 to n-1) jumps by a uniform draw in +-s times that
+      derivative's peak on the optimal rest-to-rest reach (1.875 A/D and 5.77 A/D^2 for
+      jerk), observed at that step. Drawn at reset after the command noise's draws from
+      ``self.np_random``; 0 kicks nothing.
     - ``render_mode=None``: ``None``, ``"rgb_array"`` or ``"human"`` (see Rendering).
     - ``width=256``, ``height=256``: frame size (pixels), 16..4096 each.
     - ``**extra``: the keywords of a subclass's own variants (its ``config_class``'s
@@ -195,6 +203,8 @@ class PointReachEnv(HorizonSpec, gym.Env):
         cost: str = "jerk",
         command_noise: float = 0.0,
         variance_hold: float = 0.5,
+        kick_spread: float = 0.0,
+        kick_window: tuple[float, float] = (0.0, 0.0),
         render_mode: str | None = None,
         width: int = 256,
         height: int = 256,
@@ -311,6 +321,10 @@ class PointReachEnv(HorizonSpec, gym.Env):
         z = self._z = self._advance(jerk)
         n, h = self._order, self._h
         k += 1
+        if k == self._kick_step:
+            z = self._z = [
+                (zd[0], *(x + d for x, d in zip(zd[1:], kick))) for zd, kick in zip(z, self._kick)
+            ]
         self._k = k
         info: dict[str, Any] = {}
         target = self._target
@@ -423,7 +437,14 @@ class PointReachEnv(HorizonSpec, gym.Env):
         batch = self._batch
         uniforms = draw_uniforms(self.np_random)[None, :]
         noise = batch.draw_noise(self.np_random)
-        batch.reset(self._index, uniforms, options, None if noise is None else noise[None])
+        kick = batch.draw_kick(self.np_random)
+        batch.reset(
+            self._index,
+            uniforms,
+            options,
+            None if noise is None else noise[None],
+            None if kick is None else kick[None],
+        )
         self._needs_reset = False
         # Load the episode into the scalar state of step().
         self._z = [tuple(column) for column in batch.state[:, 0].T.tolist()]
@@ -442,6 +463,8 @@ class PointReachEnv(HorizonSpec, gym.Env):
         self._variance_weights = batch.variance_weights[0].tolist()
         self._variance_norm = float(batch.variance_norm[0])
         self._noise = None if batch.noise is None else batch.noise[0].tolist()
+        self._kick_step = int(batch.kick_step[0]) if batch.kick_bounds is not None else -1
+        self._kick = batch.kick[:, 0].T.tolist()  # per coordinate: derivatives 1..n-1
         self._variance = 0.0
         self._k = 0
         self._cost = 0.0

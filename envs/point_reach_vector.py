@@ -114,18 +114,25 @@ class PointReachVectorEnv(HorizonSpec, VectorEnv):
         return self._batch.observation(), {}
 
     def _reset_copies(self, index: np.ndarray, options: dict[str, Any] | None = None) -> None:
-        uniforms, noise = self._draws(index)
-        self._batch.reset(index, uniforms, options, noise)
+        self._batch.reset(*self._draws(index, options))
 
-    def _draws(self, index: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-        """Each copy's block of uniforms and its command noise's draws (None without noise),
+    def _draws(self, index: np.ndarray, options: dict[str, Any] | None = None) -> tuple:
+        """The arguments of the batch's reset of copies ``index``: each copy's block of
+        uniforms, then its command noise's and its kick's draws (None without them),
         from its own generator (as the single env draws them)."""
         uniforms = np.empty((len(index), DRAWS_PER_EPISODE))
-        noise = []
+        noise, kicks = [], []
         for row, i in enumerate(index):
             self._rngs[i].random(out=uniforms[row])
             noise.append(self._batch.draw_noise(self._rngs[i]))
-        return uniforms, (None if noise[0] is None else np.stack(noise))
+            kicks.append(self._batch.draw_kick(self._rngs[i]))
+        return (
+            index,
+            uniforms,
+            options,
+            None if noise[0] is None else np.stack(noise),
+            None if kicks[0] is None else np.stack(kicks),
+        )
 
     def step(self, actions):
         if not self._has_reset:
@@ -138,13 +145,13 @@ class PointReachVectorEnv(HorizonSpec, VectorEnv):
             # their actions are ignored. A reset is a pure function of its draws, so reset
             # before the batched step (which moves them one harmless step) and again after.
             restarting = np.flatnonzero(self._ended)
-            restart_uniforms, restart_noise = self._draws(restarting)
-            batch.reset(restarting, restart_uniforms, None, restart_noise)
+            restart = self._draws(restarting)
+            batch.reset(*restart)
             actions = actions.copy()
             actions[restarting] = 0.0
         obs, reward, done, terms = batch.step(actions)
         if restarting is not None:
-            batch.reset(restarting, restart_uniforms, None, restart_noise)
+            batch.reset(*restart)
             obs[restarting] = batch.observation(restarting)
             reward[restarting] = 0.0
             done[restarting] = False

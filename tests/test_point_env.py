@@ -14,6 +14,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
+import agents
 import envs
 from envs.analytic import chain_integrator, discrete_min_jerk_cost
 from envs.point_reach import PointReachEnv
@@ -139,6 +140,87 @@ def test_observations_stay_in_bounds_under_extreme_actions():
                 assert space.contains(obs), (env_id, obs)
 
 
+@pytest.mark.parametrize("env_id", ["MinJerk/PointReach1D-v0", "MinJerk/PointReach2D-Perturbed-v0"])
+def test_a_start_in_motion_is_seeded_bounded_and_keeps_the_reach(env_id):
+    """kick_spread with the default window moves the start: the reach itself is the one at
+    rest of the same seed, each derivative lies within its half-width, and bang-bang actions
+    stay inside the observation space."""
+    at_rest = gym.make(env_id)
+    env = gym.make(env_id, kick_spread=1.0)
+    bounds = env.unwrapped.config.kick_bounds()
+    np.testing.assert_allclose(bounds, [1.875, 5.7735], rtol=1e-4)  # peaks of the quintic
+    space = env.observation_space
+    starts = []
+    for seed in range(20):
+        rest_info = at_rest.reset(seed=seed)[1]
+        obs, info = env.reset(seed=seed)
+        np.testing.assert_array_equal(info["target"], rest_info["target"])
+        A, D = info["amplitude"], info["duration"]
+        state = env.unwrapped.batch.state[:, 0]
+        starts.append([np.abs(state[1]).max() * D / A, np.abs(state[2]).max() * D**2 / A])
+        sign = np.where(np.random.default_rng(seed).random(env.action_space.shape) < 0.5, -1, 1)
+        done = False
+        while not done:
+            obs, _, done, _, info = env.step(sign)
+            assert space.contains(obs), (seed, obs)
+    assert np.all(np.max(starts, axis=0) <= bounds)
+    assert np.all(np.max(starts, axis=0) > 0.5 * bounds)  # both derivatives spread
+
+
+def test_a_kick_mid_movement_jumps_the_state_once_the_same_in_the_vector_env():
+    """With a kick window the state jumps at one step inside it (the velocity and the
+    acceleration, not the position), as the native vector env's copies do."""
+    kwargs = {"kick_spread": 0.5, "kick_window": (0.2, 0.6)}
+    actions = 0.3 * np.sin(np.arange(50))[:, None]
+    steps = []
+    for seed in range(10):
+        plain, kicked = (
+            gym.make("MinJerk/PointReach1D-v0"),
+            gym.make("MinJerk/PointReach1D-v0", **kwargs),
+        )
+        plain.reset(seed=seed)
+        kicked.reset(seed=seed)
+        for k, action in enumerate(actions, start=1):
+            a = plain.step(action)[0]
+            b, _, done, _, info = kicked.step(action)
+            if not np.allclose(a, b, atol=1e-9):
+                assert a[0] == pytest.approx(b[0], abs=1e-6)  # the position does not jump
+                steps.append(k)
+                break
+        else:
+            raise AssertionError(f"seed {seed}: no kick")
+    assert 10 <= min(steps) and max(steps) <= 30, steps
+    assert len(set(steps)) > 3
+    vector = gym.make_vec(
+        "MinJerk/PointReach1D-v0", num_envs=3, vectorization_mode="vector_entry_point", **kwargs
+    )
+    vector.reset(seed=4)
+    single = gym.make("MinJerk/PointReach1D-v0", **kwargs)
+    single.reset(seed=5)
+    for action in actions:
+        obs, *_, info = vector.step(np.repeat(action[None], 3, axis=0))
+        single_obs, *_, single_info = single.step(action)
+        np.testing.assert_allclose(obs[1], single_obs, rtol=1e-6, atol=1e-6)
+    assert info["metrics"]["endpoint_error"][1] == pytest.approx(
+        single_info["metrics"]["endpoint_error"], rel=1e-9
+    )
+
+
+def test_the_lq_law_lands_from_a_kicked_state_where_it_must_replan():
+    """The ``feedback`` agent re-plans from the observed state, so it lands after a kick at
+    the start or mid-movement; the option changes what a learner meets, not what the task
+    asks."""
+    for window in ((0.0, 0.0), (0.1, 0.6)):
+        env = gym.make("MinJerk/PointReach1D-v0", kick_spread=0.3, kick_window=window)
+        agent = agents.make("feedback", env)
+        for seed in range(10):
+            obs, _ = env.reset(seed=seed)
+            done = False
+            while not done:
+                obs, _, done, _, info = env.step(agent.predict(obs, deterministic=True)[0])
+            assert info["metrics"]["success"], (window, seed)
+
+
 def test_target_jump_is_reported_in_info():
     env = gym.make("MinJerk/PointReach2D-TargetJump-v0")
     obs, _ = env.reset(seed=1)
@@ -240,6 +322,10 @@ def test_the_discrete_bound_on_the_seed_example_by_hand():
         ({"render_mode": "rgb"}, r"render_mode must be None or one of \['human', 'rgb_array'\]"),
         ({"render_mode": "rgb_array", "width": 8}, r"width must be an integer in 16\.\.4096"),
         ({"height": 1.5}, "height must be an integer"),
+        ({"kick_spread": -0.1}, "kick_spread must be >= 0"),
+        ({"kick_spread": 1.5}, r"kick_spread must be in \[0, 1\]"),
+        ({"kick_window": (0.5, 0.2)}, "kick_window must have min <= max"),
+        ({"kick_window": (0.5, 1.0)}, r"kick_window must lie in \[0, 1\)"),
     ],
 )
 @pytest.mark.filterwarnings("ignore:.*render_mode:UserWarning")
