@@ -23,8 +23,10 @@ feature       shape                         value
 ============  ============================  ==============================================
 ``hedge``     one value per axis            the reach's unit direction at the start (start
                                             to target), until the jump is seen; then 0
-``push``      one value per axis            the push's jerk at the coming step, in action
-                                            units (-1 times it cancels it); 0 outside a pulse
+``push``      one value per axis            the push's jerk at the coming step, in units of
+                                            the optimal rest-to-rest reach's peak jerk
+                                            (60 A/D^3; -1 / ``action_scale`` times it, in
+                                            actions, cancels it); 0 outside a pulse
 ``jumped``    one value                     1 once the jump is seen, else 0
 ============  ============================  ==============================================
 
@@ -111,6 +113,9 @@ class PointEventMemory:
         self.order, self.dim = config.cost_order, config.dim
         self.blocks, self.globals = event_layout(config)
         self.input_per_action = config.action_scale * peak_normalised_input(self.order)
+        #: The unit of the push feature (A/D^n): the optimal reach's peak input, so that the
+        #: features do not depend on the action scale, as the state error does not.
+        self.push_unit = peak_normalised_input(self.order)
         if config.perturbation:
             profile = np.asarray(config.pulse_profile, dtype=np.float64)
             self.pulse_shape = profile / profile[0]
@@ -134,13 +139,13 @@ class PointEventMemory:
 
     def bounds(self) -> np.ndarray:
         """Finite bounds (F,) on |feature|: 1 for the hedge and the flag; the push the largest
-        pulse jerk (the longest, shortest movement) over the action unit, with a margin."""
+        pulse jerk (the longest, shortest movement) over its unit, with a margin."""
         out = []
         for name in self.blocks:
             if name == "hedge":
                 out += [1.0] * self.dim
             else:
-                worst = self.config.pulse_input_bound() / self.input_per_action
+                worst = self.config.pulse_input_bound() / self.push_unit
                 out += [worst * 1.5 + 1.0] * self.dim
         out += [1.0] * len(self.globals)
         return np.asarray(out, dtype=np.float64)
@@ -215,7 +220,7 @@ class PointEventMemory:
             if name == "hedge":
                 features.append(np.where(self.jumped[rows, None], 0.0, self.reach[rows]))
             else:
-                features.append(push / self.input_per_action)
+                features.append(push / self.push_unit)
         if self.globals:
             features.append(self.jumped[rows, None].astype(np.float64))
         return np.concatenate(features, axis=1)

@@ -54,14 +54,15 @@ MinJerk/PointReach2D-TargetJump-v0:
   n_timesteps: !!float 3e6
   learning_rate: lin_1e-3
 
-# A fine-tune of the 1-D policy (recipes.yml) at a small rate with 256 copies and batch 8000:
-# 4x fewer, less noisy updates keep the warm-started law.
+# The pushes read the event memory of envs.memory.EventFeatures ("push": the seen pulse's jerk
+# at the coming step, in units of the optimal reach's peak jerk), gained as the state
+# (memory_powers=(0,)). recipes.yml starts from the 1-D policy trained on 1-D pushes with it
+# (PointReach1D-v0-pushes) and fits only a critic.
 MinJerk/PointReach2D-Perturbed-v0:
   <<: *axes
-  n_timesteps: !!float 1.5e6
-  learning_rate: lin_2e-5
-  n_envs: 256
-  batch_size: 8000
+  env_wrapper: envs.memory.EventFeatures
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0, memory_powers=(0,))"
+  n_timesteps: !!float 5e5
 
 # The arm (MuJoCo, a DummyVecEnv of copies): its observation mixes angles, activations and hand
 # state, so observations are normalised. Stage 2 of two (recipes.yml: from ArmReach-v0-stage1).

@@ -9,17 +9,24 @@
 
 # Point mass, two stages: with the registered terminal weight 1000 the objective is stiff and
 # PPO shapes the movement slowly; stage 1 trains with weight 100 (the same movement ~1% short),
-# stage 2 closes the endpoint error on the registered reward at a small learning rate.
+# stage 2 closes the endpoint error on the registered reward at a small learning rate. Both
+# stages kick the state (velocity and acceleration, at a step in the first 60% of the movement)
+# so that the linear law is right off the rest-to-rest path too, where pushes and jumps go.
 PointReach1D-v0-stage1:
   env_id: MinJerk/PointReach1D-v0
   n_timesteps: !!float 6e6
   learning_rate: lin_1e-3
   train_env_kwargs:
     terminal_weight: 100.0
+    kick_spread: 0.3
+    kick_window: [0.0, 0.6]
 
 MinJerk/PointReach1D-v0:
   init_from: models/PointReach1D-v0-stage1
   critic_warmup: !!float 5e5
+  train_env_kwargs:
+    kick_spread: 0.3
+    kick_window: [0.0, 0.6]
 
 # 2-D and 3-D are the 1-D policy: critic_warmup above n_timesteps fits only a critic to the new
 # observation, so the folder is a full run to fine-tune from.
@@ -46,39 +53,24 @@ MinJerk/PointReach2D-TargetJump-v0:
   train_env_kwargs:
     terminal_weight: 10000.0
 
-# Pushes: the 1-D policy (its commands rescaled to this task's action unit), a critic warm-up,
-# then a fine-tune at training-only weight 3000.
-MinJerk/PointReach2D-Perturbed-v0:
+# Pushes: the 1-D policy reads the event memory ("push", the seen pulse's jerk at the coming
+# step) on 1-D pushes (PointReach1D-v0-pushes, 9M steps: its gain on the push grows towards
+# cancelling it); the 2-D task is that law on each axis, its commands rescaled to this task's
+# action unit, and fits only a critic.
+PointReach1D-v0-pushes:
+  env_id: MinJerk/PointReach1D-v0
+  env_kwargs:
+    perturbation: true
+  env_wrapper: envs.memory.EventFeatures
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0, memory_powers=(0,))"
+  n_timesteps: !!float 9e6
+  learning_rate: lin_3e-4
   init_from: models/PointReach1D-v0
   critic_warmup: !!float 5e5
-  train_env_kwargs:
-    terminal_weight: 3000.0
 
-# An experiment, not the `ppo` row: pushes with the event memory ("push", the seen pulse's jerk
-# at the coming step), two stages from scratch (docs/experiments.md).
-PointReach2D-Perturbed-v0-memory-stage1:
-  env_id: MinJerk/PointReach2D-Perturbed-v0
-  env_wrapper: envs.memory.EventFeatures
-  policy_kwargs: &push_memory "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0, state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0, memory_powers=(0,))"
-  n_timesteps: !!float 8e6
-  learning_rate: lin_1e-3
-  n_envs: 64
-  batch_size: 2000
-  train_env_kwargs:
-    terminal_weight: 300.0
-
-PointReach2D-Perturbed-v0-memory:
-  env_id: MinJerk/PointReach2D-Perturbed-v0
-  env_wrapper: envs.memory.EventFeatures
-  policy_kwargs: *push_memory
-  n_timesteps: !!float 3e6
-  learning_rate: lin_1e-4
-  n_envs: 64
-  batch_size: 2000
-  init_from: runs/PointReach2D-Perturbed-v0-memory-stage1__seed0
-  critic_warmup: !!float 5e5
-  train_env_kwargs:
-    terminal_weight: 3000.0
+MinJerk/PointReach2D-Perturbed-v0:
+  init_from: models/PointReach1D-v0-pushes
+  critic_warmup: !!float 1e6
 
 # The cost-order experiment: the 1-D task with acceleration (n = 2) or snap (n = 4) as action
 # and cost. n = 2 keeps the one-stage recipe of the default block (MlpPolicy, 12M steps).

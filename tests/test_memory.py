@@ -32,7 +32,7 @@ def test_memory_sees_what_the_optimal_agent_remembers(env_id):
     jump flag and the reach's direction, or the push it predicts for the coming step."""
     env = EventFeatures(gym.make(env_id))
     optimal = agents.make("optimal", env.unwrapped)
-    unit = env.memory.input_per_action
+    unit = env.memory.push_unit
     events = 0
     for seed in range(8):
         obs, _ = env.reset(seed=seed)
@@ -211,3 +211,21 @@ def test_a_tiny_memory_run_saves_loads_resumes_and_evaluates(tmp_path):
     resumed = PPOAgent.load(run)
     assert resumed.model.num_timesteps >= 1024
     assert (run / "evaluation.json").is_file()
+
+
+def test_the_push_feature_does_not_depend_on_the_action_scale():
+    """The push is read in units of the optimal reach's peak jerk, as the state error is read
+    in units of A and D: the same commands in physical units give the same features whatever
+    ``action_scale``, so a warm start that rescales a policy's actions (every gain alike)
+    keeps its cancellation of a push."""
+    features = {}
+    for scale in (2.0, 4.0):
+        env = EventFeatures(gym.make(PUSH, action_scale=scale))
+        obs, _ = env.reset(seed=3)
+        rows = []
+        for k in range(50):
+            obs, *_ = env.step(np.full(2, 0.2 * np.sin(k / 5)) * 4.0 / scale)
+            rows.append(obs[6:8])
+        features[scale] = np.array(rows)
+    assert np.abs(features[2.0]).max() > 0.05  # the pulse was seen
+    np.testing.assert_allclose(features[2.0], features[4.0], rtol=1e-5, atol=1e-6)

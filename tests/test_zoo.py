@@ -96,8 +96,8 @@ AXES_POLICY = (
     "state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)"
 )
 #: Training configurations (what scripts/train.py --env ID [--preset NAME] builds) of presets
-#: of each kind: a stage 1, a warm-started stage 2 with the event memory, a zoo-only recipe, an
-#: arm stage 2.
+#: of each kind: a stage 1 with kicks, a stage with the event memory on another task's variant,
+#: a warm-started stage 2 with the event memory, a zoo-only recipe, an arm stage 2.
 FROZEN = {
     "PointReach1D-v0-stage1": {
         **PPO_DEFAULT,
@@ -105,7 +105,23 @@ FROZEN = {
         "policy_kwargs": AXES_POLICY,
         "n_timesteps": 6e6,
         "env_id": "MinJerk/PointReach1D-v0",
-        "train_env_kwargs": {"terminal_weight": 100.0},
+        "train_env_kwargs": {
+            "terminal_weight": 100.0,
+            "kick_spread": 0.3,
+            "kick_window": [0.0, 0.6],
+        },
+    },
+    "PointReach1D-v0-pushes": {
+        **PPO_DEFAULT,
+        "policy": "agents.policies.AxisSharedPolicy",
+        "env_wrapper": "envs.memory.EventFeatures",
+        "policy_kwargs": AXES_POLICY[:-1] + ", memory_powers=(0,))",
+        "n_timesteps": 9e6,
+        "learning_rate": "lin_3e-4",
+        "env_id": "MinJerk/PointReach1D-v0",
+        "env_kwargs": {"perturbation": True},
+        "init_from": "models/PointReach1D-v0",
+        "critic_warmup": 5e5,
     },
     "MinJerk/PointReach2D-TargetJump-v0": {
         **PPO_DEFAULT,
