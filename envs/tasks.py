@@ -187,6 +187,7 @@ TASKS: tuple[TaskSpec, ...] = (
         _POINT_NOMINAL_BARS,
         presets=(
             Preset("-stage1", stage=True),
+            Preset("-pushes", _POINT_VARIANT_BARS, stage=True),
             Preset("-order2", _ORDER_BARS),
             Preset("-order4-stage1", _ORDER_BARS, stage=True),
             Preset("-order4", _ORDER_BARS),

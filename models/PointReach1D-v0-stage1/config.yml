@@ -23,6 +23,10 @@ hyperparams:
   env_id: MinJerk/PointReach1D-v0
   train_env_kwargs:
     terminal_weight: 100.0
+    kick_spread: 0.3
+    kick_window:
+    - 0.0
+    - 0.6
 run:
   eval_freq: 250000
   eval_episodes: 100

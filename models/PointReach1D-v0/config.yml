@@ -22,6 +22,11 @@ hyperparams:
     state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)
   init_from: models/PointReach1D-v0-stage1
   critic_warmup: 500000.0
+  train_env_kwargs:
+    kick_spread: 0.3
+    kick_window:
+    - 0.0
+    - 0.6
   env_id: MinJerk/PointReach1D-v0
 run:
   eval_freq: 250000

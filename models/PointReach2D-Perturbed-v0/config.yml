@@ -1,29 +1,28 @@
 env_id: MinJerk/PointReach2D-Perturbed-v0
 preset: MinJerk/PointReach2D-Perturbed-v0
 seed: 0
-n_timesteps: 1500000
+n_timesteps: 500000
 env_kwargs: {}
 hyperparams:
   policy: agents.policies.AxisSharedPolicy
-  n_timesteps: 1500000.0
-  n_envs: 256
+  n_timesteps: 500000.0
+  n_envs: 64
   normalize: '{''norm_obs'': False, ''norm_reward'': True}'
   n_steps: 125
-  batch_size: 8000
+  batch_size: 2000
   n_epochs: 10
   gamma: 1.0
   gae_lambda: 0.98
-  learning_rate: lin_2e-5
+  learning_rate: lin_1e-4
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0,
-    state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0)
-  init_from: models/PointReach1D-v0
-  critic_warmup: 500000.0
-  train_env_kwargs:
-    terminal_weight: 3000.0
+    state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0, memory_powers=(0,))
+  env_wrapper: envs.memory.EventFeatures
+  init_from: models/PointReach1D-v0-pushes
+  critic_warmup: 1000000.0
   env_id: MinJerk/PointReach2D-Perturbed-v0
 run:
   eval_freq: 250000

@@ -1,0 +1,33 @@
+env_id: MinJerk/PointReach1D-v0
+preset: PointReach1D-v0-pushes
+seed: 0
+n_timesteps: 9000000
+env_kwargs:
+  perturbation: true
+hyperparams:
+  policy: agents.policies.AxisSharedPolicy
+  n_timesteps: 9000000.0
+  n_envs: 64
+  normalize: '{''norm_obs'': False, ''norm_reward'': True}'
+  n_steps: 125
+  batch_size: 2000
+  n_epochs: 10
+  gamma: 1.0
+  gae_lambda: 0.98
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0,
+    state_dependent_std=True, actor='gain', time_features=16, time_scaling=1.0, memory_powers=(0,))
+  env_id: MinJerk/PointReach1D-v0
+  env_kwargs:
+    perturbation: true
+  env_wrapper: envs.memory.EventFeatures
+  init_from: models/PointReach1D-v0
+  critic_warmup: 500000.0
+run:
+  eval_freq: 250000
+  eval_episodes: 100
+  checkpoint_freq: 1000000
