@@ -638,6 +638,7 @@ def test_imitate_clones_the_teacher_before_ppo(tmp_path):
         imitate_iterations=300,
         critic_warmup=10_000,
         policy_kwargs="dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-1.0)",
+        train_env_kwargs={},  # the clone of rest-to-rest reaches, without the recipe's kicks
     )
     run = tiny_run(tmp_path, "bc", timesteps=256, **options)
     result = json.loads((run / "imitation.json").read_text())
