@@ -25,6 +25,7 @@ from envs.reaching import (
     EpisodeMetrics,
     EpisodeTrajectory,
     cost_normaliser,
+    draw_uniforms,
     perpendicular_directions,
     reward_term_names,
     step_reward,
@@ -370,6 +371,19 @@ class PointReachBatch:
         if self.record:
             # No need to clear the rows: metrics read each episode up to its own length.
             self.recorded[index, 0] = self.state[:2, index].transpose(1, 0, 2)
+
+    def episode_draws(
+        self, rngs: list[np.random.Generator]
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """One episode's draws from each generator of ``rngs``, in the order every env takes
+        them: its block of uniforms, then its command noise's (:meth:`draw_noise`) and its
+        kick's (:meth:`draw_kick`); stacked (len(rngs), ...), None for those it has not.
+        The arguments ``uniforms``, ``noise`` and ``kick`` of :meth:`reset`."""
+        rows = [(draw_uniforms(rng), self.draw_noise(rng), self.draw_kick(rng)) for rng in rngs]
+        uniforms, noise, kick = (
+            None if column[0] is None else np.stack(column) for column in zip(*rows)
+        )
+        return uniforms, noise, kick
 
     def draw_noise(self, rng: np.random.Generator) -> np.ndarray | None:
         """One episode's standard normal noise draws (max_steps, dim) from ``rng``, drawn

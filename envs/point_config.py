@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from math import factorial
 from typing import ClassVar
 
@@ -39,10 +40,17 @@ CONTROL_STEP = 0.01
 POINT_MASS = 1.0
 
 
+@cache
+def derivative_peaks(order: int) -> tuple[float, ...]:
+    """max over s of |P_n^(k)(s)| for k = 0..n: the peaks of the optimal rest-to-rest reach's
+    derivatives in units A/D^k (1, 1.875, 5.77, 60 for jerk), on a grid of 2001 points."""
+    s = np.linspace(0.0, 1.0, 2001)
+    return tuple(float(v) for v in np.abs(min_derivative_shape(order, s)).max(axis=1))
+
+
 def peak_normalised_input(order: int) -> float:
     """max over s of |P_n^(n)(s)|: peak optimal input in units A/D^n (60 for jerk)."""
-    s = np.linspace(0.0, 1.0, 2001)
-    return float(np.abs(min_derivative_shape(order, s)[order]).max())
+    return derivative_peaks(order)[order]
 
 
 @dataclass(frozen=True)
@@ -158,10 +166,7 @@ class PointReachConfig(KeywordConfig):
         movement (1.875 A/D and 5.77 A/D^2 for jerk), so that training meets states off the
         rest-to-rest path. All 0 by default (no kick).
         """
-        n = self.cost_order
-        s = np.linspace(0.0, 1.0, 2001)
-        shape = min_derivative_shape(n, s)
-        return self.kick_spread * np.abs(shape[1:n]).max(axis=1)
+        return self.kick_spread * np.asarray(derivative_peaks(self.cost_order)[1:-1])
 
     def kick_steps(self, u: np.ndarray, steps: np.ndarray) -> np.ndarray:
         """The step of each episode's kick (B,) from uniforms ``u`` (B,): the state jumps

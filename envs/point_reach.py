@@ -36,7 +36,7 @@ from envs.point_config import (  # noqa: F401  (re-exported)
     PointReachConfig,
     peak_normalised_input,
 )
-from envs.reaching import HorizonSpec, draw_uniforms, step_reward
+from envs.reaching import HorizonSpec, step_reward
 
 
 class PointReachEnv(HorizonSpec, gym.Env):
@@ -435,16 +435,8 @@ class PointReachEnv(HorizonSpec, gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         batch = self._batch
-        uniforms = draw_uniforms(self.np_random)[None, :]
-        noise = batch.draw_noise(self.np_random)
-        kick = batch.draw_kick(self.np_random)
-        batch.reset(
-            self._index,
-            uniforms,
-            options,
-            None if noise is None else noise[None],
-            None if kick is None else kick[None],
-        )
+        uniforms, noise, kick = batch.episode_draws([self.np_random])
+        batch.reset(self._index, uniforms, options, noise, kick)
         self._needs_reset = False
         # Load the episode into the scalar state of step().
         self._z = [tuple(column) for column in batch.state[:, 0].T.tolist()]

@@ -18,7 +18,7 @@ from gymnasium.vector.utils import batch_space
 
 from envs import checks
 from envs.point_reach import PointReachBatch, PointReachEnv
-from envs.reaching import DRAWS_PER_EPISODE, HorizonSpec
+from envs.reaching import HorizonSpec
 
 
 class PointReachVectorEnv(HorizonSpec, VectorEnv):
@@ -114,25 +114,13 @@ class PointReachVectorEnv(HorizonSpec, VectorEnv):
         return self._batch.observation(), {}
 
     def _reset_copies(self, index: np.ndarray, options: dict[str, Any] | None = None) -> None:
-        self._batch.reset(*self._draws(index, options))
+        uniforms, noise, kick = self._draws(index)
+        self._batch.reset(index, uniforms, options, noise, kick)
 
-    def _draws(self, index: np.ndarray, options: dict[str, Any] | None = None) -> tuple:
-        """The arguments of the batch's reset of copies ``index``: each copy's block of
-        uniforms, then its command noise's and its kick's draws (None without them),
-        from its own generator (as the single env draws them)."""
-        uniforms = np.empty((len(index), DRAWS_PER_EPISODE))
-        noise, kicks = [], []
-        for row, i in enumerate(index):
-            self._rngs[i].random(out=uniforms[row])
-            noise.append(self._batch.draw_noise(self._rngs[i]))
-            kicks.append(self._batch.draw_kick(self._rngs[i]))
-        return (
-            index,
-            uniforms,
-            options,
-            None if noise[0] is None else np.stack(noise),
-            None if kicks[0] is None else np.stack(kicks),
-        )
+    def _draws(self, index: np.ndarray) -> tuple:
+        """Each copy's draws of a new episode (:meth:`PointReachBatch.episode_draws`), from its
+        own generator (as the single env draws them)."""
+        return self._batch.episode_draws([self._rngs[i] for i in index])
 
     def step(self, actions):
         if not self._has_reset:
@@ -145,13 +133,13 @@ class PointReachVectorEnv(HorizonSpec, VectorEnv):
             # their actions are ignored. A reset is a pure function of its draws, so reset
             # before the batched step (which moves them one harmless step) and again after.
             restarting = np.flatnonzero(self._ended)
-            restart = self._draws(restarting)
-            batch.reset(*restart)
+            uniforms, noise, kick = self._draws(restarting)
+            batch.reset(restarting, uniforms, None, noise, kick)
             actions = actions.copy()
             actions[restarting] = 0.0
         obs, reward, done, terms = batch.step(actions)
         if restarting is not None:
-            batch.reset(*restart)
+            batch.reset(restarting, uniforms, None, noise, kick)
             obs[restarting] = batch.observation(restarting)
             reward[restarting] = 0.0
             done[restarting] = False
