@@ -224,12 +224,12 @@ class PointReachBatch:
         self.term_names = (f"reward_{self.cost_name}",) + reward_term_names(n)[1:]
         self.scores_variance = config.cost == "variance"
         self.noise_scale = config.command_noise
-        #: Half-widths (n - 1,) of the kick of the derivatives in units A/D^k; None: no kick.
-        self.kick_bounds = config.kick_bounds() if config.kick_spread > 0 else None
+        #: Half-widths (n,) of the kick of the derivatives in units A/D^k; None: no kick.
+        self.kick_bounds = config.kick_bounds() if config.kicks else None
         #: Per copy: the step after which its state is kicked (-1: none), and the kick of its
-        #: derivatives 1..n-1 (n - 1, B, dim), SI units.
+        #: derivatives 0..n-1 (n, B, dim), SI units.
         self.kick_step = np.full(copies, -1, dtype=np.int64)
-        self.kick = np.zeros((max(n - 1, 0), copies, dim))
+        self.kick = np.zeros((n, copies, dim))
         self.pulse = config.pulse_profile if config.perturbation else np.zeros(0)
         max_steps = config.steps_for(config.duration_range[1])
         self.max_steps = max_steps
@@ -286,9 +286,8 @@ class PointReachBatch:
 
         With command noise, ``noise`` holds each copy's standard normal draws
         (len(index), max_steps, dim) (:meth:`draw_noise`): the command u of step j is applied
-        as u (1 + k eps_j), eps clipped to +-``NOISE_CLIP``. With ``kick_spread``, ``kick``
-        holds each copy's uniforms (len(index), 1 + (n - 1) dim) of its kick's step and size
-        (:meth:`draw_kick`).
+        as u (1 + k eps_j), eps clipped to +-``NOISE_CLIP``. With a kick, ``kick`` holds each
+        copy's uniforms of its kick's step and size (:meth:`draw_kick`).
         """
         cfg, dim = self.config, self.dim
         draws = Draws(uniforms)
@@ -320,17 +319,20 @@ class PointReachBatch:
         self.state[0, index] = start
         if self.kick_bounds is not None:
             if kick is None:
-                raise ValueError("kick must hold the episodes' draws when kick_spread > 0")
+                raise ValueError("kick must hold the episodes' draws when the state is kicked")
             n = self.order
-            units = amplitude[:, None] / duration[:, None] ** np.arange(1, n)  # (B, n-1)
-            sizes = (2.0 * kick[:, 1:].reshape(count, n - 1, dim) - 1.0) * (
-                self.kick_bounds * units
-            )[:, :, None]
+            units = amplitude[:, None] / duration[:, None] ** np.arange(n)  # (B, n)
+            draws_kick = np.full((count, n, dim), 0.5)  # 0.5: no kick of the position
+            moving = kick[:, 1 : 1 + (n - 1) * dim].reshape(count, n - 1, dim)
+            draws_kick[:, 1:] = moving
+            if cfg.kick_position > 0:
+                draws_kick[:, 0] = kick[:, 1 + (n - 1) * dim :]
+            sizes = (2.0 * draws_kick - 1.0) * (self.kick_bounds * units)[:, :, None]
             self.kick[:, index] = sizes.transpose(1, 0, 2)
             self.kick_step[index] = cfg.kick_steps(kick[:, 0], steps)
             at_start = np.zeros(self.copies, dtype=bool)
             at_start[index] = self.kick_step[index] == 0
-            self.state[1:, at_start] += self.kick[:, at_start]
+            self.state[:, at_start] += self.kick[:, at_start]
         self._augmented[:-1, index] = self.state[:, index]
         self.input_scale[index] = (
             cfg.action_scale * self.peak_input * amplitude / duration**self.order
@@ -393,11 +395,13 @@ class PointReachBatch:
         return rng.standard_normal((self.max_steps, self.dim))
 
     def draw_kick(self, rng: np.random.Generator) -> np.ndarray | None:
-        """One episode's uniforms (1 + (n - 1) dim,) of its kick's step and size from ``rng``,
-        drawn after its command noise; None without ``kick_spread`` (nothing is drawn)."""
+        """One episode's uniforms of its kick from ``rng``, drawn after its command noise: the
+        step, the derivatives 1..n-1 ((n - 1) dim) and, with ``kick_position``, the position
+        (dim); None without a kick (nothing is drawn)."""
         if self.kick_bounds is None:
             return None
-        return rng.random(1 + (self.order - 1) * self.dim)
+        position = self.dim if self.config.kick_position > 0 else 0
+        return rng.random(1 + (self.order - 1) * self.dim + position)
 
     def _apply_options(self, options, start, target, steps, count):
         cfg = self.config
@@ -495,7 +499,7 @@ class PointReachBatch:
         if self.kick_bounds is not None:
             kicked = k == self.kick_step
             if kicked.any():
-                state[1:, kicked] += self.kick[:, kicked]
+                state[:, kicked] += self.kick[:, kicked]
         self._augmented[:-1] = state
         self.state = state
         self.step_index = k

@@ -62,7 +62,8 @@ class PointReachConfig(KeywordConfig):
     ``cost`` is what the cost term scores (``envs.costs``: ``"jerk"``, the ``cost_order``-th
     derivative, or ``"variance"``, the endpoint variance over ``variance_hold`` s after the
     movement); ``command_noise`` is k of the signal-dependent noise on the command;
-    ``kick_spread`` and ``kick_window`` make a kick of the state (:meth:`kick_bounds`).
+    ``kick_spread``, ``kick_position`` and ``kick_window`` make a kick of the state
+    (:meth:`kick_bounds`).
     """
 
     WEIGHTS: ClassVar[RewardWeights] = RewardWeights(terminal_weight=1000.0)
@@ -82,6 +83,7 @@ class PointReachConfig(KeywordConfig):
     command_noise: float = 0.0
     variance_hold: float = VARIANCE_HOLD
     kick_spread: float = 0.0
+    kick_position: float = 0.0
     kick_window: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
@@ -130,6 +132,9 @@ class PointReachConfig(KeywordConfig):
         spread = checks.nonnegative("kick_spread", self.kick_spread)
         if spread > 1.0:
             raise ValueError(f"kick_spread must be in [0, 1], got {self.kick_spread}")
+        moved = checks.nonnegative("kick_position", self.kick_position)
+        if moved > 2.0:
+            raise ValueError(f"kick_position must be in [0, 2], got {self.kick_position}")
         klo, khi = checks.interval("kick_window", self.kick_window, 0.0)
         if khi >= 1.0:
             raise ValueError(f"kick_window must lie in [0, 1), got {self.kick_window!r}")
@@ -157,16 +162,23 @@ class PointReachConfig(KeywordConfig):
         slope = pulse.force / (POINT_MASS * pulse.ramp)
         return np.concatenate([np.full(ramp, slope), np.zeros(hold), np.full(ramp, -slope)])
 
-    def kick_bounds(self) -> np.ndarray:
-        """Half-widths (n - 1,) of the kick of the state's derivatives 1..n-1, units A/D^k.
+    @property
+    def kicks(self) -> bool:
+        """Whether episodes are kicked (``kick_spread`` or ``kick_position`` > 0)."""
+        return self.kick_spread > 0 or self.kick_position > 0
 
-        With ``kick_spread`` s > 0, at a step drawn uniform in ``kick_window`` (fractions of
-        D; step 0 is a start in motion) each coordinate of the k-th derivative jumps by a
-        uniform draw in +-s P_k, P_k the peak |k-th derivative| of the optimal rest-to-rest
-        movement (1.875 A/D and 5.77 A/D^2 for jerk), so that training meets states off the
-        rest-to-rest path. All 0 by default (no kick).
+    def kick_bounds(self) -> np.ndarray:
+        """Half-widths (n,) of the kick of the state's derivatives 0..n-1, units A/D^k.
+
+        At a step drawn uniform in ``kick_window`` (fractions of D; step 0 is a start in
+        motion) each coordinate of the k-th derivative jumps by a uniform draw in +-S_k:
+        S_0 = ``kick_position`` (a jump of the position error, as a target jump makes) and,
+        for k >= 1, S_k = s P_k with s = ``kick_spread`` and P_k the peak |k-th derivative| of
+        the optimal rest-to-rest movement (1.875 A/D and 5.77 A/D^2 for jerk), so that
+        training meets states off the rest-to-rest path. All 0 by default (no kick).
         """
-        return self.kick_spread * np.asarray(derivative_peaks(self.cost_order)[1:-1])
+        peaks = np.asarray(derivative_peaks(self.cost_order)[1:-1])
+        return np.concatenate([[self.kick_position], self.kick_spread * peaks])
 
     def kick_steps(self, u: np.ndarray, steps: np.ndarray) -> np.ndarray:
         """The step of each episode's kick (B,) from uniforms ``u`` (B,): the state jumps
@@ -189,7 +201,8 @@ class PointReachConfig(KeywordConfig):
         command noise) and the pulse adds at most W, so
         |e_k(t)| <= E_k + (U + W) / (n - k)! over t <= 1, with E_0 = 1 (3 after a jump) and,
         with a kick, S_j / (j - k)! added for each kicked derivative j >= k
-        (:meth:`kick_bounds`; a kick propagates over at most D).
+        (:meth:`kick_bounds`; a kick propagates over at most D, a position kick stays a
+        position error).
         """
         n = self.cost_order
         drive = self.action_scale * peak_normalised_input(n)
@@ -199,9 +212,9 @@ class PointReachConfig(KeywordConfig):
         start_error = 3.0 if self.target_jump else 1.0
         bounds = [start_error + drive / factorial(n)]
         bounds += [drive / factorial(n - k) for k in range(1, n)]
-        moving = np.concatenate([[0.0], self.kick_bounds()])
+        moving = self.kick_bounds()
         for k in range(n):
-            bounds[k] += sum(moving[j] / factorial(j - k) for j in range(max(k, 1), n))
+            bounds[k] += sum(moving[j] / factorial(j - k) for j in range(k, n))
         for k in range(n):  # E_0 carried into higher derivatives adds nothing (a position error)
             bounds[k] = bounds[k] * 1.5 + 1.0  # margin for round-off and float32
         return np.asarray(bounds)

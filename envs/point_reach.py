@@ -164,6 +164,9 @@ class PointReachEnv(HorizonSpec, gym.Env):
       derivative's peak on the optimal rest-to-rest reach (1.875 A/D and 5.77 A/D^2 for
       jerk), observed at that step. Drawn at reset after the command noise's draws from
       ``self.np_random``; 0 kicks nothing.
+    - ``kick_position=0.0``: in [0, 2]: at the same step each coordinate of the position
+      jumps by a uniform draw in +-``kick_position`` A as well (to the policy, which observes
+      the error to the target, the same as a target jump; a training option too).
     - ``render_mode=None``: ``None``, ``"rgb_array"`` or ``"human"`` (see Rendering).
     - ``width=256``, ``height=256``: frame size (pixels), 16..4096 each.
     - ``**extra``: the keywords of a subclass's own variants (its ``config_class``'s
@@ -204,6 +207,7 @@ class PointReachEnv(HorizonSpec, gym.Env):
         command_noise: float = 0.0,
         variance_hold: float = 0.5,
         kick_spread: float = 0.0,
+        kick_position: float = 0.0,
         kick_window: tuple[float, float] = (0.0, 0.0),
         render_mode: str | None = None,
         width: int = 256,
@@ -322,9 +326,7 @@ class PointReachEnv(HorizonSpec, gym.Env):
         n, h = self._order, self._h
         k += 1
         if k == self._kick_step:
-            z = self._z = [
-                (zd[0], *(x + d for x, d in zip(zd[1:], kick))) for zd, kick in zip(z, self._kick)
-            ]
+            z = self._z = [tuple(map(sum, zip(zd, kick))) for zd, kick in zip(z, self._kick)]
         self._k = k
         info: dict[str, Any] = {}
         target = self._target
@@ -456,7 +458,7 @@ class PointReachEnv(HorizonSpec, gym.Env):
         self._variance_norm = float(batch.variance_norm[0])
         self._noise = None if batch.noise is None else batch.noise[0].tolist()
         self._kick_step = int(batch.kick_step[0]) if batch.kick_bounds is not None else -1
-        self._kick = batch.kick[:, 0].T.tolist()  # per coordinate: derivatives 1..n-1
+        self._kick = batch.kick[:, 0].T.tolist()  # per coordinate: derivatives 0..n-1
         self._variance = 0.0
         self._k = 0
         self._cost = 0.0

@@ -147,7 +147,7 @@ def test_a_start_in_motion_is_seeded_bounded_and_keeps_the_reach(env_id):
     stay inside the observation space."""
     at_rest = gym.make(env_id)
     env = gym.make(env_id, kick_spread=1.0)
-    bounds = env.unwrapped.config.kick_bounds()
+    bounds = env.unwrapped.config.kick_bounds()[1:]  # the position is not kicked
     np.testing.assert_allclose(bounds, [1.875, 5.7735], rtol=1e-4)  # peaks of the quintic
     space = env.observation_space
     starts = []
@@ -206,12 +206,56 @@ def test_a_kick_mid_movement_jumps_the_state_once_the_same_in_the_vector_env():
     )
 
 
+def test_a_position_kick_moves_the_error_once_inside_its_bound_the_same_in_the_vector_env():
+    """kick_position alone jumps the position (its error to the target) once, inside the
+    window and within +-kick_position A, and nothing else; the native vector env's copies do
+    the same, and bang-bang actions stay inside the observation space."""
+    kwargs = {"kick_position": 1.5, "kick_window": (0.1, 0.4)}
+    actions = 0.3 * np.sin(np.arange(50))[:, None]
+    sizes, steps = [], []
+    for seed in range(20):
+        plain = gym.make("MinJerk/PointReach1D-v0")
+        kicked = gym.make("MinJerk/PointReach1D-v0", **kwargs)
+        plain.reset(seed=seed)
+        amplitude = kicked.reset(seed=seed)[1]["amplitude"]
+        moved = None
+        for k, action in enumerate(actions, start=1):
+            a, b = plain.step(action)[0], kicked.step(action)[0]
+            np.testing.assert_allclose(a[1:], b[1:], atol=1e-6)  # velocity, acceleration, clock
+            if moved is None and not np.isclose(a[0], b[0], atol=1e-9):
+                moved, step = b[0] - a[0], k
+            if moved is not None:
+                assert b[0] - a[0] == pytest.approx(moved, abs=1e-5)  # once, then carried
+        assert moved is not None, f"seed {seed}: no kick"
+        x_kick = kicked.unwrapped.batch.kick[0, 0, 0]
+        scale = kicked.unwrapped.batch.scale[0, 0, 0]  # 1 / A: the observed position error
+        assert moved == pytest.approx(x_kick * scale, rel=1e-5)
+        sizes.append(abs(x_kick) / amplitude)
+        steps.append(step)
+    assert max(sizes) <= 1.5 and max(sizes) > 0.75, sizes
+    assert 5 <= min(steps) and max(steps) <= 20 and len(set(steps)) > 3, steps
+    vector = gym.make_vec(
+        "MinJerk/PointReach1D-v0", num_envs=3, vectorization_mode="vector_entry_point", **kwargs
+    )
+    vector.reset(seed=4)
+    single = gym.make("MinJerk/PointReach1D-v0", **kwargs)
+    single.reset(seed=5)
+    space = single.observation_space
+    for action in np.sign(actions + 1e-3):
+        obs, *_ = vector.step(np.repeat(action[None], 3, axis=0))
+        single_obs = single.step(action)[0]
+        np.testing.assert_allclose(obs[1], single_obs, rtol=1e-6, atol=1e-6)
+        assert space.contains(single_obs), single_obs
+
+
 def test_the_lq_law_lands_from_a_kicked_state_where_it_must_replan():
     """The ``feedback`` agent re-plans from the observed state, so it lands after a kick at
     the start or mid-movement; the option changes what a learner meets, not what the task
     asks."""
-    for window in ((0.0, 0.0), (0.1, 0.6)):
-        env = gym.make("MinJerk/PointReach1D-v0", kick_spread=0.3, kick_window=window)
+    for window, position in (((0.0, 0.0), 0.0), ((0.1, 0.6), 0.0), ((0.1, 0.4), 1.0)):
+        env = gym.make(
+            "MinJerk/PointReach1D-v0", kick_spread=0.3, kick_position=position, kick_window=window
+        )
         agent = agents.make("feedback", env)
         for seed in range(10):
             obs, _ = env.reset(seed=seed)
@@ -324,6 +368,9 @@ def test_the_discrete_bound_on_the_seed_example_by_hand():
         ({"height": 1.5}, "height must be an integer"),
         ({"kick_spread": -0.1}, "kick_spread must be >= 0"),
         ({"kick_spread": 1.5}, r"kick_spread must be in \[0, 1\]"),
+        ({"kick_position": -0.5}, "kick_position must be >= 0"),
+        ({"kick_position": 2.5}, r"kick_position must be in \[0, 2\]"),
+        ({"kick_position": float("nan")}, "kick_position"),
         ({"kick_window": (0.5, 0.2)}, "kick_window must have min <= max"),
         ({"kick_window": (0.5, 1.0)}, r"kick_window must lie in \[0, 1\)"),
     ],
