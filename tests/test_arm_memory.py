@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env
 import agents
 import envs  # noqa: F401
 from agents import training
-from agents.policies import ArmGainPolicy
+from agents.arm_policy import ArmGainPolicy
 from agents.ppo import PPOAgent
 from agents.training.init_from import _copy_parameters
 from envs.arm_config import OBS_SIZE, decode_observation
@@ -154,7 +154,7 @@ def test_a_tiny_arm_memory_run_saves_loads_resumes_and_evaluates(tmp_path):
     """With ``env_wrapper`` the arm run trains on the features; the ``ppo`` agent keeps the
     memory itself on the raw env, gives the same episodes twice, resumes and evaluates."""
     tiny = {
-        "policy": "agents.policies.ArmGainPolicy",
+        "policy": "agents.arm_policy.ArmGainPolicy",
         "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.Tanh, time_features=2, "
         "time_scaling=1.0, state_dependent_std=True, memory=('push',))",
         "env_wrapper": "envs.arm_memory.ArmEventFeatures",

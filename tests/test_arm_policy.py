@@ -12,7 +12,7 @@ pytest.importorskip("stable_baselines3")
 pytest.importorskip("mujoco")
 from stable_baselines3 import PPO  # noqa: E402
 
-from agents.policies import ArmGainPolicy  # noqa: E402
+from agents.arm_policy import ArmGainPolicy  # noqa: E402
 
 ARM = "MinJerk/ArmReach-TargetJump-v0"
 STATE = [*range(ar.OBS_ACTIVATION.start, ar.OBS_HAND_ACCELERATION.stop)]  # acts, hand errors
@@ -144,3 +144,16 @@ def test_gain_actor_can_represent_the_feedback_law():
             done = term or trunc
         errors.append(info["metrics"]["endpoint_error"])
     assert np.median(errors) < ar.POSITION_TOLERANCE
+
+
+def test_the_policy_path_the_shipped_arm_folders_name_resolves_to_the_arm_module():
+    """The arm's shipped configurations name ``agents.policies.ArmGainPolicy`` (its module
+    before the arm's policy had one of its own): that path is the same class, and an unknown
+    name of ``agents.policies`` still raises AttributeError."""
+    import agents.policies as policies
+    from agents.zoo_format import resolve_policy
+
+    assert resolve_policy("agents.policies.ArmGainPolicy") is ArmGainPolicy
+    assert resolve_policy("agents.arm_policy.ArmGainPolicy") is ArmGainPolicy
+    with pytest.raises(AttributeError, match="Nope"):
+        policies.Nope  # noqa: B018
