@@ -127,7 +127,8 @@ class AgentSpec:
     spec, :func:`task_of`) or a predicate ``(task, config) -> bool`` of the task's spec and
     configuration (:func:`task_config`); ``build(config, env, **options)`` returns the agent
     (``options`` only where ``takes_options``); ``colour`` is its Matplotlib colour in the
-    report; ``description`` is one short phrase.
+    report; ``description`` is one short phrase. With ``model_anywhere`` the agent applies to
+    every task when ``model=DIR`` names its run (whose records say which task it is for).
     """
 
     name: str
@@ -136,6 +137,7 @@ class AgentSpec:
     colour: str
     description: str
     takes_options: bool = False
+    model_anywhere: bool = False
 
     def applies(self, task: TaskSpec, config: Any) -> bool:
         """Whether the agent applies to the task of spec ``task`` and configuration ``config``."""
@@ -169,7 +171,7 @@ def _build_ppo(config: Any, env: Any, **options: Any) -> Agent:
 
 def generic_agent(name: str, colour: str, description: str) -> AgentSpec:
     """A generic algorithm (``agents.generic``): it applies to the tasks with a shipped run
-    (``models/<name>/<task>/``) and takes ``model=DIR``."""
+    (``models/<name>/<task>/``) and, given ``model=DIR`` (a zoo run), to that run's task."""
     from agents.generic import build_generic, shipped_folder
 
     return AgentSpec(
@@ -179,6 +181,7 @@ def generic_agent(name: str, colour: str, description: str) -> AgentSpec:
         colour,
         description,
         takes_options=True,
+        model_anywhere=True,
     )
 
 
@@ -305,13 +308,14 @@ def make(name: str, env: Any, **kwargs: Any) -> Agent:
 
     ``ppo`` takes ``model=DIR`` (a run folder; by default the task's shipped reference policy);
     ``generic_ppo`` and ``sac`` take ``model=DIR`` (a zoo run folder; by default the task's
-    shipped run, ``agents.generic``).
+    shipped run, ``agents.generic``), and with it apply to any task the run was trained on.
     A name that is unknown or does not apply to the task raises ``ValueError`` listing the
     valid ones; options an agent does not take raise ``ValueError``.
     """
     task, config = task_of(env), task_config(env)
     spec = _AGENTS.get(name)
-    if spec is None or not spec.applies(task, config):
+    own_run = spec is not None and spec.model_anywhere and kwargs.get("model") is not None
+    if spec is None or not (own_run or spec.applies(task, config)):
         valid = sorted(n for n, s in _AGENTS.items() if s.applies(task, config))
         raise ValueError(f"agent must be one of {valid}, got {name!r}")
     if kwargs and not spec.takes_options:

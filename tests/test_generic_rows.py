@@ -106,6 +106,38 @@ def test_a_zoo_run_folder_loads_as_the_zoo_wrote_it(tmp_path):
     )
 
 
+def test_a_users_own_zoo_run_evaluates_on_its_task_without_a_shipped_run(tmp_path, capsys):
+    """``model=DIR`` (and ``--model``) makes a generic agent apply to the task its run's
+    records name, here one with no shipped run; without it, or on another task, it is refused
+    (exit status 2 on the command line, naming the reason)."""
+    from agents.cli import evaluate as cli
+
+    agent, env_id = "generic_ppo", "MinJerk/PointReach1D-Variance-v0"  # the 1-D observation
+    assert agent not in agents.agents_for(env_id)
+    run = tmp_path / "run"
+    shutil.copytree(shipped_folder(agent, "MinJerk/PointReach1D-v0"), run)
+    records = (run / "args.yml").read_text()  # the zoo's layout: "- - env" then the id
+    assert records.count("    - MinJerk/PointReach1D-v0\n") == 1
+    (run / "args.yml").write_text(records.replace("- MinJerk/PointReach1D-v0\n", f"- {env_id}\n"))
+    obs = np.zeros(agents.make(agent, env_id, model=run).observation_space.shape, np.float32)
+    assert agents.make(agent, env_id, model=run).predict(obs)[0].shape == (1,)
+    with pytest.raises(ValueError, match="agent must be one of"):
+        agents.make(agent, env_id)
+    out = tmp_path / "own.json"
+    command = ["--env", env_id, "--agent", agent, "--model", str(run), "--episodes", "2"]
+    assert cli.main([*command, "--out", str(out)]) == 0
+    assert len(yaml.safe_load(out.read_text())["episodes"]) == 2
+    for argv, reason in (
+        (["--env", "MinJerk/PointReach2D-v0", "--agent", agent, "--model", str(run)], "trained"),
+        (["--env", env_id, "--agent", "min_jerk", "--model", str(run)], "--model applies to"),
+    ):
+        with pytest.raises(SystemExit) as caught:
+            cli.main([*argv, "--out", str(tmp_path / "no.json")])
+        assert caught.value.code == 2
+        assert reason in capsys.readouterr().err
+    assert not (tmp_path / "no.json").exists()
+
+
 def test_bad_input_is_refused_naming_it(tmp_path):
     with pytest.raises(ValueError, match="agent must be one of"):
         shipped_folder("td3", "MinJerk/PointReach1D-v0")

@@ -34,7 +34,12 @@ def main(argv: list[str] | None = None) -> int:
         required=True,
         help=f"an agent that applies to --env (a wrong name lists them). {described}",
     )
-    parser.add_argument("--model", type=Path, help="ppo: run folder (default: the shipped policy)")
+    parser.add_argument(
+        "--model",
+        type=Path,
+        help="ppo: a run folder (default: the shipped policy); generic_ppo, sac: a zoo run "
+        "folder, on any task it was trained on (default: the shipped run)",
+    )
     parser.add_argument("--episodes", type=_cli.positive_int, default=100, help="episodes (>= 1)")
     parser.add_argument("--seed", type=_cli.nonnegative_int, default=0, help="evaluation seed")
     parser.add_argument("--out", type=Path, required=True, help="results JSON to write")
@@ -57,11 +62,15 @@ def main(argv: list[str] | None = None) -> int:
 
     valid_envs = sorted(set(envs.ENV_IDS) | set(added))
     _cli.check_choice(parser, "env", args.env, valid_envs)
-    _cli.check_choice(parser, "agent", args.agent, agents.agents_for(args.env))
+    takes_model = [n for n in agent_names() if agent_spec(n).takes_options]
+    if args.model is not None and args.agent in takes_model:
+        _cli.check_choice(parser, "agent", args.agent, agent_names())
+    else:
+        _cli.check_choice(parser, "agent", args.agent, agents.agents_for(args.env))
     kwargs = {}
     if args.model is not None:
-        if args.agent != "ppo":
-            parser.error("--model applies to --agent ppo only")
+        if args.agent not in takes_model:
+            parser.error(f"--model applies to --agent {', '.join(takes_model)} only")
         kwargs["model"] = args.model
     _cli.check_output_file(parser, "--out", args.out)
     _cli.check_output_file(parser, "--trajectories", args.trajectories)
