@@ -2,7 +2,7 @@
 
 :class:`ArmGainPolicy` is the arm's analogue of ``agents.policies.AxisSharedPolicy`` with
 ``actor="gain"``: the same headless SB3 policy, time-to-go scaling, Fourier clock and
-state-dependent noise (shared with :mod:`agents.policies`), around an extractor that reads the
+state-dependent noise (:mod:`agents.policy_core`), around an extractor that reads the
 layout of ``envs.arm_reach`` and the event features of ``envs.arm_memory``.
 """
 
@@ -13,14 +13,14 @@ from typing import Any
 import torch as th
 from torch import nn
 
-from agents.policies import (
-    _as_slice,
-    _check_time_features,
-    _check_time_scaling,
-    _clock_frequencies,
-    _fourier_features,
-    _HeadlessPolicy,
-    _mlp,
+from agents.policy_core import (
+    HeadlessPolicy,
+    as_slice,
+    check_time_features,
+    check_time_scaling,
+    clock_frequencies,
+    fourier_features,
+    mlp,
 )
 
 
@@ -64,8 +64,8 @@ class ArmGainExtractor(nn.Module):
             )
         self.dim = 2
         self.outputs = 2 if state_dependent_std else 1
-        self.time_features = _check_time_features(time_features)
-        self.time_scaling = _check_time_scaling(time_scaling, "gain")
+        self.time_features = check_time_features(time_features)
+        self.time_scaling = check_time_scaling(time_scaling, "gain")
         self.tau_floor = 1e-3
         self.tau_index, self.amplitude_index = ar.OBS_TIME_TO_GO, ar.OBS_AMPLITUDE
         blocks = (ar.OBS_ACTIVATION, ar.OBS_HAND_POSITION, ar.OBS_HAND_VELOCITY)
@@ -75,8 +75,8 @@ class ArmGainExtractor(nn.Module):
         context += [ar.OBS_TIME_TO_GO, ar.OBS_STEP_FRACTION, ar.OBS_AMPLITUDE]
         # The hot path reads both as slices (views: no gather, and no scatter in the backward
         # pass); the layout of envs.arm_reach makes each contiguous.
-        self.state_slice = _as_slice(state)
-        self.context_slices = (_as_slice(context[:4]), _as_slice(context[4:]))
+        self.state_slice = as_slice(state)
+        self.context_slices = (as_slice(context[:4]), as_slice(context[4:]))
         # the power of the time to go of each state entry (activations: none) and whether the
         # amplitude multiplies it (the hand's errors, and the memory's blocks)
         powers = [0.0, 0.0, 3.0, 3.0, 2.0, 2.0, 1.0, 1.0]
@@ -87,17 +87,17 @@ class ArmGainExtractor(nn.Module):
         self.memory_globals = slice(self.memory_state.stop, obs_size)
         self.register_buffer("negative_powers", -th.tensor(powers), persistent=False)
         self.register_buffer("hand", th.tensor([p > 0 for p in powers]), persistent=False)
-        frequencies = _clock_frequencies(self.time_features)
+        frequencies = clock_frequencies(self.time_features)
         self.register_buffer("frequencies", frequencies, persistent=False)
         self.n_state = len(powers)
         gains = self.dim * self.n_state
         self.gain_rows = slice(0, gains)
         extra = self.dim * self.outputs  # the offsets b, then the log std offsets
         flags = self.memory_globals.stop - self.memory_globals.start
-        self.actor = _mlp(
+        self.actor = mlp(
             [len(context) + 2 * self.time_features + flags, *net_arch, gains + extra], activation
         )
-        self.critic = _mlp([obs_size + 2 * self.time_features, *net_arch, 1], activation)
+        self.critic = mlp([obs_size + 2 * self.time_features, *net_arch, 1], activation)
         self.latent_dim_pi = self.dim * self.outputs
         self.latent_dim_vf = 1
 
@@ -160,7 +160,7 @@ class ArmGainExtractor(nn.Module):
 
     def features(self, obs: th.Tensor) -> th.Tensor:
         """(batch, obs) -> (batch, 2F): sin and cos of pi f tau, f = 1..F."""
-        return _fourier_features(obs[:, self.tau_index, None], self.frequencies)
+        return fourier_features(obs[:, self.tau_index, None], self.frequencies)
 
     def gains(
         self, obs: th.Tensor, features: th.Tensor | None = None
@@ -215,7 +215,7 @@ def _check_arm_memory(value) -> tuple[str, ...]:
     return names
 
 
-class ArmGainPolicy(_HeadlessPolicy):
+class ArmGainPolicy(HeadlessPolicy):
     """PPO policy for the arm whose actor is a feedback law with posture- and time-varying gains
     (:class:`ArmGainExtractor`): the arm's analogue of ``AxisSharedPolicy(actor="gain")``.
 

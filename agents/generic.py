@@ -167,7 +167,19 @@ def check_zoo_run(folder: str | os.PathLike, agent: str, env_id: str) -> tuple[Z
         raise ValueError(f"{run.args}: the run trained on {args.get('env')!r}, not {env_id!r}")
     if args.get("algo") != spec.algo:
         raise ValueError(f"{run.args}: the run is algo {args.get('algo')!r}, not {spec.algo!r}")
+    if args.get("env_kwargs"):
+        raise ValueError(
+            f"{run.args}: the run trained with env_kwargs {args['env_kwargs']!r}; the agents "
+            f"score the registered task, so a run must train on it as registered"
+        )
     hyperparams = read_zoo_yaml(run.config)
+    wrappers = ("env_wrapper", "frame_stack")
+    wrapped = {key: hyperparams[key] for key in wrappers if key in hyperparams}
+    if any(value not in (None, False) for value in wrapped.values()):
+        raise ValueError(
+            f"{run.config}: the run trained on a wrapped task ({wrapped}); the agents act on "
+            f"the registered task's own observations"
+        )
     check_model_zip(run.model)
     if normalises_observations(hyperparams) and run.stats is None:
         raise FileNotFoundError(
@@ -291,6 +303,26 @@ class GenericAgent(PPOAgent):
         return loaded
 
 
+def _check_spaces(loaded: GenericAgent, env: Any) -> None:
+    """ValueError unless the run's observation and action shapes are the task's."""
+    import gymnasium as gym
+
+    made = gym.make(env) if isinstance(env, str) else None
+    try:
+        task = made if made is not None else env
+        for name in ("observation_space", "action_space"):
+            theirs = tuple(getattr(loaded.model, name).shape)
+            ours = tuple(getattr(task, f"single_{name}", getattr(task, name)).shape)
+            if theirs != ours:
+                raise ValueError(
+                    f"model {loaded.model_dir} has {name} of shape {theirs}; "
+                    f"{task.spec.id} has {ours}"
+                )
+    finally:
+        if made is not None:
+            made.close()
+
+
 def build_generic(agent: str):
     """The registry's builder of agent ``agent``: ``(config, env, model=None, device="cpu")``."""
     generic_algo(agent)
@@ -302,6 +334,8 @@ def build_generic(agent: str):
                 f"agent {agent!r} takes model=DIR and device=..., got {sorted(unknown)}"
             )
         env_id = env if isinstance(env, str) else getattr(getattr(env, "spec", None), "id", None)
-        return GenericAgent.load_generic(agent, env_id, **options)
+        loaded = GenericAgent.load_generic(agent, env_id, **options)
+        _check_spaces(loaded, env)
+        return loaded
 
     return build

@@ -53,69 +53,25 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
-from torch.distributions import Normal
 
+from agents.policy_core import (
+    HeadlessPolicy,
+    check_log_std_min,
+    check_time_features,
+    check_time_scaling,
+    clock_frequencies,
+    fourier_features,
+    mlp,
+)
 from envs import checks
 
-
-def _mlp(sizes: list[int], activation: type[nn.Module]) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
-        layers.append(nn.Linear(a, b))
-        if i < len(sizes) - 2:
-            layers.append(activation())
-    return nn.Sequential(*layers)
-
-
-def _check_log_std_min(value: float) -> float:
-    value = float(value)
-    if not -20.0 <= value < 2.0:
-        raise ValueError(f"log_std_min must be in [-20, 2), got {value}")
-    return value
-
-
 ACTORS = ("mlp", "gain")
-
-
-def _clock_frequencies(count: int) -> th.Tensor:
-    """pi f for f = 1..count: the frequencies of the clock's Fourier features."""
-    return np.pi * th.arange(1, count + 1, dtype=th.float32)
-
-
-def _fourier_features(tau: th.Tensor, frequencies: th.Tensor) -> th.Tensor:
-    """(batch, 1) time to go -> (batch, 2F): sin, then cos, of each frequency times tau."""
-    phase = tau * frequencies
-    return th.cat([th.sin(phase), th.cos(phase)], dim=1)
 
 
 def _check_actor(value: str) -> str:
     if value not in ACTORS:
         raise ValueError(f"actor must be one of {ACTORS}, got {value!r}")
     return value
-
-
-def _check_time_features(value: int) -> int:
-    try:  # whole numbers only (3 or 3.0); NaN, 2.5, "3" and True are refused
-        whole = not isinstance(value, (bool, str)) and float(value).is_integer()
-    except (TypeError, ValueError):
-        whole = False
-    if not whole or not 0 <= value <= 64:
-        raise ValueError(f"time_features must be an integer in [0, 64], got {value!r}")
-    return int(value)
-
-
-def _check_time_scaling(value: float | None, actor: str) -> float | None:
-    if value is None:
-        return None
-    if actor != "gain":
-        raise ValueError(f"time_scaling needs actor='gain', got actor={actor!r}")
-    try:  # numbers only: True and "0.1" are refused
-        number = float("nan") if isinstance(value, (bool, str)) else float(value)
-    except (TypeError, ValueError):
-        number = float("nan")
-    if not 0.0 <= number <= 10.0:  # NaN fails too
-        raise ValueError(f"time_scaling must be None or a number in [0, 10], got {value!r}")
-    return number
 
 
 def _check_memory_powers(value) -> tuple[float, ...]:
@@ -131,13 +87,6 @@ def _check_memory_powers(value) -> tuple[float, ...]:
 
 def _check_memory_globals(value) -> int:
     return checks.integer("memory_globals", value, 0)
-
-
-def _as_slice(indices: list[int]) -> slice:
-    """Consecutive indices -> the slice that reads them (ValueError if they have a gap)."""
-    if indices != list(range(indices[0], indices[0] + len(indices))):
-        raise ValueError(f"indices {indices} are not consecutive")
-    return slice(indices[0], indices[0] + len(indices))
 
 
 def axis_layout(obs_size: int, dim: int) -> int:
@@ -185,8 +134,8 @@ class AxisSharedExtractor(nn.Module):
         self.gain_count = self.order + len(memory_powers)  # state blocks, then memory blocks
         self.outputs = 2 if state_dependent_std else 1
         self.actor_kind = _check_actor(actor)
-        self.time_features = _check_time_features(time_features)
-        self.time_scaling = _check_time_scaling(time_scaling, self.actor_kind)
+        self.time_features = check_time_features(time_features)
+        self.time_scaling = check_time_scaling(time_scaling, self.actor_kind)
         # observations have tau >= h > 0; the floor only guards c = 0 with a hand-made tau = 0
         self.tau_floor = 1e-3
         # the power n - k of the time-to-go factor of derivative k, then the memory blocks'
@@ -196,18 +145,18 @@ class AxisSharedExtractor(nn.Module):
         )
         self.register_buffer("powers", powers, persistent=False)
         clock_size = 2 + self.memory_globals + 2 * self.time_features
-        frequencies = _clock_frequencies(self.time_features)
+        frequencies = clock_frequencies(self.time_features)
         # not persistent: derived from time_features, and saved policies stay loadable
         self.register_buffer("frequencies", frequencies, persistent=False)
         axis_size = self.gain_count + clock_size
         if actor == "gain":  # gains g_0..g_{n-1} (then the log std offset) from the clock
-            self.actor = _mlp(
+            self.actor = mlp(
                 [clock_size, *net_arch, self.gain_count + self.outputs - 1], activation
             )
         else:
-            self.actor = _mlp([axis_size, *net_arch, self.outputs], activation)
-        self.critic_axis = _mlp([axis_size, *net_arch, 1], activation)
-        self.critic_full = _mlp([obs_size + 2 * self.time_features, *net_arch, 1], activation)
+            self.actor = mlp([axis_size, *net_arch, self.outputs], activation)
+        self.critic_axis = mlp([axis_size, *net_arch, 1], activation)
+        self.critic_full = mlp([obs_size + 2 * self.time_features, *net_arch, 1], activation)
         self.latent_dim_pi = dim * self.outputs
         self.latent_dim_vf = 1
         self.gain_rows = slice(0, self.gain_count)  # the gains' rows of the actor's last layer
@@ -258,7 +207,7 @@ class AxisSharedExtractor(nn.Module):
         head = obs[:, -2 - self.memory_globals :]
         if not self.time_features:
             return head
-        return th.cat([head, _fourier_features(obs[:, -2:-1], self.frequencies)], dim=1)
+        return th.cat([head, fourier_features(obs[:, -2:-1], self.frequencies)], dim=1)
 
     def blocks(self, obs: th.Tensor) -> th.Tensor:
         """(batch, obs) -> (batch, order + M, dim): derivative k of every axis in block k,
@@ -310,84 +259,7 @@ class AxisSharedExtractor(nn.Module):
         return self.forward_actor(obs, clock), self.forward_critic(obs, clock)
 
 
-class _HeadlessPolicy(ActorCriticPolicy):
-    """SB3's ``ActorCriticPolicy`` around an extractor that outputs the mean action (then, with
-    ``state_dependent_std``, the log std offsets) and the value itself: no extra linear heads.
-
-    The extractor lists its last layers and their initial gains in ``heads()`` and the rows of
-    its actor's last layer that make gains in ``gain_rows``; with ``time_scaling`` those rows
-    start at zero (the ``zero`` agent).
-    """
-
-    #: the kind of actor (``time_scaling`` needs "gain"); AxisSharedPolicy sets its own
-    actor_kind = "gain"
-
-    def __init__(
-        self,
-        *args: Any,
-        state_dependent_std: bool = False,
-        log_std_min: float = -20.0,
-        time_features: int = 0,
-        time_scaling: float | None = None,
-        **kwargs: Any,
-    ):
-        kwargs.setdefault("activation_fn", nn.Tanh)
-        self.time_features = _check_time_features(time_features)
-        self.time_scaling = _check_time_scaling(time_scaling, self.actor_kind)
-        self.state_dependent_std = bool(state_dependent_std)
-        self.log_std_min = _check_log_std_min(log_std_min)
-        super().__init__(*args, **kwargs)
-
-    def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            state_dependent_std=self.state_dependent_std,
-            log_std_min=self.log_std_min,
-            time_features=self.time_features,
-            time_scaling=self.time_scaling,
-        )
-        return data
-
-    def _get_action_dist_from_latent(self, latent_pi: th.Tensor):
-        dim = int(self.action_space.shape[0])
-        log_std = self.log_std
-        if self.state_dependent_std:
-            log_std = log_std + latent_pi[:, dim:]
-        log_std = th.clamp(log_std, self.log_std_min, 2.0)
-        # SB3's DiagGaussianDistribution.proba_distribution, the same numbers, without the
-        # argument checks of torch's Normal (a tenth of a rollout step's policy time). A NaN
-        # mean is then no longer refused here; the envs refuse the NaN action it samples.
-        mean = latent_pi[:, :dim]
-        dist = self.action_dist
-        dist.distribution = Normal(mean, log_std.exp().expand_as(mean), validate_args=False)
-        return dist
-
-    def _hidden_sizes(self) -> list[int]:
-        arch = self.net_arch
-        if isinstance(arch, dict):
-            arch = arch.get("pi", [64, 64])
-        return list(arch) if arch else [64, 64]
-
-    def _build(self, lr_schedule) -> None:
-        super()._build(lr_schedule)
-        self.action_net = nn.Identity()
-        self.value_net = nn.Identity()
-        if self.ortho_init:  # SB3's gains for the last layers: 0.01 (policy), 1 (value)
-            for head, gain in self.mlp_extractor.heads():
-                nn.init.orthogonal_(head[-1].weight, gain=gain)
-                nn.init.zeros_(head[-1].bias)
-            if self.time_scaling is not None:
-                # the time-to-go factor can be large at the last step (~600 for jerk with
-                # c = 0.1): start from zero gains (the `zero` agent), not from random ones
-                # that it would blow up into saturated commands
-                with th.no_grad():
-                    self.mlp_extractor.actor[-1].weight[self.mlp_extractor.gain_rows] = 0.0
-        self.optimizer = self.optimizer_class(
-            self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
-        )
-
-
-class AxisSharedPolicy(_HeadlessPolicy):
+class AxisSharedPolicy(HeadlessPolicy):
     """PPO policy with one MLP shared by the coordinate axes (see the module docstring).
 
     ``net_arch`` is a list of hidden sizes (default [64, 64]) used by the actor and both
@@ -486,7 +358,7 @@ class StateStdMlpPolicy(ActorCriticPolicy):
     """
 
     def __init__(self, *args: Any, log_std_min: float = -20.0, **kwargs: Any):
-        self.log_std_min = _check_log_std_min(log_std_min)
+        self.log_std_min = check_log_std_min(log_std_min)
         super().__init__(*args, **kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:

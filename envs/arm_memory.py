@@ -30,7 +30,7 @@ feature       shape         value
 
 Layout: the arm's observation (``envs.arm_config.OBS_SIZE`` entries), then the per-axis
 features (``hedge``, then ``push``), then the global ones (``jumped``), as
-``agents.arm_policy.ArmGainPolicy(memory=...)`` reads them.
+``agents.policies.ArmGainPolicy(memory=...)`` reads them.
 
 Importing this module imports neither torch nor MuJoCo.
 """

@@ -82,7 +82,7 @@ MinJerk/ArmReach-v0: &arm
 MinJerk/ArmReach-TargetJump-v0: &arm_gain
   <<: *arm
   n_timesteps: !!float 1e6
-  policy: agents.arm_policy.ArmGainPolicy
+  policy: agents.policies.ArmGainPolicy
   env_wrapper: envs.arm_memory.ArmEventFeatures
   normalize: "{'norm_obs': False, 'norm_reward': True}"
   learning_rate: lin_5e-5

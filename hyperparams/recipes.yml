@@ -132,7 +132,7 @@ MinJerk/ArmReach-Perturbed-v0:
 ArmReach-TargetJump-v0-stage1: &arm_gain
   env_id: MinJerk/ArmReach-TargetJump-v0
   base: default
-  policy: agents.arm_policy.ArmGainPolicy
+  policy: agents.policies.ArmGainPolicy
   n_timesteps: !!float 5e6
   n_envs: 16
   n_steps: 128

@@ -154,7 +154,7 @@ def test_a_tiny_arm_memory_run_saves_loads_resumes_and_evaluates(tmp_path):
     """With ``env_wrapper`` the arm run trains on the features; the ``ppo`` agent keeps the
     memory itself on the raw env, gives the same episodes twice, resumes and evaluates."""
     tiny = {
-        "policy": "agents.arm_policy.ArmGainPolicy",
+        "policy": "agents.policies.ArmGainPolicy",
         "policy_kwargs": "dict(net_arch=[8], activation_fn=nn.Tanh, time_features=2, "
         "time_scaling=1.0, state_dependent_std=True, memory=('push',))",
         "env_wrapper": "envs.arm_memory.ArmEventFeatures",

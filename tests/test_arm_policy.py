@@ -147,13 +147,16 @@ def test_gain_actor_can_represent_the_feedback_law():
 
 
 def test_the_policy_path_the_shipped_arm_folders_name_resolves_to_the_arm_module():
-    """The arm's shipped configurations name ``agents.policies.ArmGainPolicy`` (its module
-    before the arm's policy had one of its own): that path is the same class, and an unknown
-    name of ``agents.policies`` still raises AttributeError."""
+    """Configurations and the shipped arm folders (their pickles too) name
+    ``agents.policies.ArmGainPolicy``: that path is the class of ``agents.arm_policy``, and an
+    unknown name of ``agents.policies`` still raises AttributeError."""
+    import pickle
+
     import agents.policies as policies
     from agents.zoo_format import resolve_policy
 
     assert resolve_policy("agents.policies.ArmGainPolicy") is ArmGainPolicy
-    assert resolve_policy("agents.arm_policy.ArmGainPolicy") is ArmGainPolicy
+    assert pickle.loads(b"cagents.policies\nArmGainPolicy\n.") is ArmGainPolicy  # old zips
+    assert policies.ArmGainPolicy.__module__ == "agents.arm_policy"
     with pytest.raises(AttributeError, match="Nope"):
         policies.Nope  # noqa: B018

@@ -136,6 +136,17 @@ def test_a_users_own_zoo_run_evaluates_on_its_task_without_a_shipped_run(tmp_pat
         assert caught.value.code == 2
         assert reason in capsys.readouterr().err
     assert not (tmp_path / "no.json").exists()
+    relabelled = tmp_path / "relabelled"
+    shutil.copytree(run, relabelled)
+    records = (relabelled / "args.yml").read_text()
+    (relabelled / "args.yml").write_text(records.replace(env_id, "MinJerk/PointReach2D-v0"))
+    with pytest.raises(ValueError, match="observation_space of shape"):
+        agents.make(agent, "MinJerk/PointReach2D-v0", model=relabelled)
+    pairs = "  - - env_kwargs\n    - null\n"
+    assert records.count(pairs) == 1
+    (relabelled / "args.yml").write_text(records.replace(pairs, "  - - env_kwargs\n    - {k: 1}\n"))
+    with pytest.raises(ValueError, match="trained with env_kwargs"):
+        agents.make(agent, env_id, model=relabelled)
 
 
 def test_bad_input_is_refused_naming_it(tmp_path):

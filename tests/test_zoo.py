@@ -146,7 +146,7 @@ FROZEN = {
     },
     "MinJerk/ArmReach-TargetJump-v0": {
         **PPO_DEFAULT,
-        "policy": "agents.arm_policy.ArmGainPolicy",
+        "policy": "agents.policies.ArmGainPolicy",
         "policy_kwargs": "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-5.0, "
         "state_dependent_std=True, time_features=16, time_scaling=1.0, "
         "memory=('hedge', 'jumped'))",

@@ -63,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     valid_envs = sorted(set(envs.ENV_IDS) | set(added))
     _cli.check_choice(parser, "env", args.env, valid_envs)
     takes_model = [n for n in agent_names() if agent_spec(n).takes_options]
-    if args.model is not None and args.agent in takes_model:
+    anywhere = [n for n in agent_names() if agent_spec(n).model_anywhere]
+    if args.model is not None and args.agent in anywhere:
         _cli.check_choice(parser, "agent", args.agent, agent_names())
     else:
         _cli.check_choice(parser, "agent", args.agent, agents.agents_for(args.env))
@@ -78,7 +79,10 @@ def main(argv: list[str] | None = None) -> int:
         agent = agents.make(args.agent, args.env, **kwargs)
     except (FileNotFoundError, ValueError) as error:
         parser.error(str(error))
-    result = evaluate(agent, args.env, args.episodes, args.seed, agent_name=args.agent)
+    try:
+        result = evaluate(agent, args.env, args.episodes, args.seed, agent_name=args.agent)
+    except ValueError as error:  # a model that does not fit the task's observations
+        parser.error(f"--agent {args.agent} on {args.env}: {error}")
     if args.trajectories is not None:
         if not result.trajectories:
             parser.error(f"{args.env} reports no trajectories")
