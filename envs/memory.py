@@ -112,10 +112,10 @@ class PointEventMemory:
         self.rows = int(rows)
         self.order, self.dim = config.cost_order, config.dim
         self.blocks, self.globals = event_layout(config)
-        self.input_per_action = config.action_scale * peak_normalised_input(self.order)
         #: The unit of the push feature (A/D^n): the optimal reach's peak input, so that the
         #: features do not depend on the action scale, as the state error does not.
         self.push_unit = peak_normalised_input(self.order)
+        self.input_per_action = config.action_scale * self.push_unit
         if config.perturbation:
             profile = np.asarray(config.pulse_profile, dtype=np.float64)
             self.pulse_shape = profile / profile[0]
