@@ -120,6 +120,7 @@ class AxisSharedExtractor(nn.Module):
         time_scaling: float | None = None,
         memory_powers: tuple[float, ...] = (),
         memory_globals: int = 0,
+        critic_arch: list[int] | None = None,
     ):
         super().__init__()
         self.dim = dim
@@ -155,8 +156,9 @@ class AxisSharedExtractor(nn.Module):
             )
         else:
             self.actor = mlp([axis_size, *net_arch, self.outputs], activation)
-        self.critic_axis = mlp([axis_size, *net_arch, 1], activation)
-        self.critic_full = mlp([obs_size + 2 * self.time_features, *net_arch, 1], activation)
+        critic_arch = list(net_arch) if critic_arch is None else list(critic_arch)
+        self.critic_axis = mlp([axis_size, *critic_arch, 1], activation)
+        self.critic_full = mlp([obs_size + 2 * self.time_features, *critic_arch, 1], activation)
         self.latent_dim_pi = dim * self.outputs
         self.latent_dim_vf = 1
         self.gain_rows = slice(0, self.gain_count)  # the gains' rows of the actor's last layer
@@ -263,11 +265,12 @@ class AxisSharedPolicy(HeadlessPolicy):
     """PPO policy with one MLP shared by the coordinate axes (see the module docstring).
 
     ``net_arch`` is a list of hidden sizes (default [64, 64]) used by the actor and both
-    critic parts; ``activation_fn`` defaults to tanh. Everything else is SB3's
-    ``ActorCriticPolicy`` (orthogonal initialisation, ``log_std_init``); with
-    ``state_dependent_std=True`` the log std gets a learned per-axis offset; ``actor="gain"``
-    makes the actor a time-varying linear feedback law (see the module docstring). The log std is
-    clamped to [``log_std_min``, 2] (default -20: no floor); a floor keeps PPO exploring.
+    critic parts, or SB3's ``dict(pi=[...], vf=[...])`` with the actor's and the critic's;
+    ``activation_fn`` defaults to tanh. Everything else is SB3's ``ActorCriticPolicy``
+    (orthogonal initialisation, ``log_std_init``); with ``state_dependent_std=True`` the log std
+    gets a learned per-axis offset; ``actor="gain"`` makes the actor a time-varying linear
+    feedback law (see the module docstring). The log std is clamped to [``log_std_min``, 2]
+    (default -20: no floor); a floor keeps PPO exploring.
     ``time_scaling=c`` divides the gain actor's gains by powers of the time to go plus c (see
     the module docstring; default None: no scaling).
     """
@@ -345,6 +348,7 @@ class AxisSharedPolicy(HeadlessPolicy):
             self.time_scaling,
             self.memory_powers,
             self.memory_globals,
+            critic_arch=self._hidden_sizes("vf"),
         )
 
 

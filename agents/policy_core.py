@@ -124,10 +124,14 @@ class HeadlessPolicy(ActorCriticPolicy):
         dist.distribution = Normal(mean, log_std.exp().expand_as(mean), validate_args=False)
         return dist
 
-    def _hidden_sizes(self) -> list[int]:
+    def _hidden_sizes(self, head: str = "pi") -> list[int]:
+        """The hidden sizes of the actor (``head="pi"``) or the critic (``"vf"``): ``net_arch``
+        as a list is both; as SB3's ``dict(pi=[...], vf=[...])`` each names its own
+        (a missing one is the other's, and [64, 64] when neither is given)."""
         arch = self.net_arch
         if isinstance(arch, dict):
-            arch = arch.get("pi", [64, 64])
+            other = "vf" if head == "pi" else "pi"
+            arch = arch.get(head, arch.get(other, [64, 64]))
         return list(arch) if arch else [64, 64]
 
     def _build(self, lr_schedule) -> None:

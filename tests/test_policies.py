@@ -92,6 +92,27 @@ def test_trains_saves_and_loads(tmp_path):
     np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], after, rtol=1e-6)
 
 
+@pytest.mark.parametrize("actor", ["mlp", "gain"])
+def test_net_arch_dict_sizes_the_actor_and_the_critic_apart(tmp_path, actor):
+    def hidden(net):
+        return [m.out_features for m in net if isinstance(m, th.nn.Linear)][:-1]
+
+    model = make_model(
+        "MinJerk/PointReach2D-v0", actor=actor, net_arch=dict(pi=[16, 8], vf=[48, 48, 48])
+    )
+    extractor = model.policy.mlp_extractor
+    assert hidden(extractor.actor) == [16, 8]
+    assert hidden(extractor.critic_axis) == hidden(extractor.critic_full) == [48, 48, 48]
+    model.save(tmp_path / "m.zip")
+    loaded = PPO.load(tmp_path / "m.zip", device="cpu").policy.mlp_extractor
+    assert hidden(loaded.critic_full) == [48, 48, 48] and hidden(loaded.actor) == [16, 8]
+    # one key names both; a list is both
+    only_vf = make_model("MinJerk/PointReach2D-v0", net_arch=dict(vf=[24])).policy.mlp_extractor
+    assert hidden(only_vf.actor) == hidden(only_vf.critic_axis) == [24]
+    plain = make_model("MinJerk/PointReach2D-v0", net_arch=[32]).policy.mlp_extractor
+    assert hidden(plain.actor) == hidden(plain.critic_full) == [32]
+
+
 def test_observation_that_does_not_fit_the_layout_is_refused():
     with pytest.raises(ValueError, match="order \\* dim \\+ 2"):
         axis_layout(7, 2)
