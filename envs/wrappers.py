@@ -21,6 +21,8 @@ env's return).
 - :class:`ScaleReward`: a constant factor on the reward.
 - :class:`ActionFraction`: the policy's action box [-1, 1] maps to a fraction of the env's.
 - :class:`ClipObservation`: observations clipped to [-bound, bound] (and the space with them).
+- :class:`ReachFrame`: the point mass seen and commanded in the frame of its reach, so that
+  every reach starts on the same side of its target.
 - :class:`GenericLearnerWrapper`: the four in one; its defaults are what
   docs/generic_learners.md measured to help (the reward divided by the terminal weight).
 
@@ -45,6 +47,7 @@ __all__ = [
     "ActionFraction",
     "ClipObservation",
     "GenericLearnerWrapper",
+    "ReachFrame",
     "ScaleReward",
     "TerminalPotential",
 ]
@@ -240,6 +243,80 @@ class ClipObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     def observation(self, observation):
         space = self.observation_space
         return np.clip(observation, space.low, space.high).astype(space.dtype)
+
+
+class ReachFrame(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """A point-mass task in the frame of its reach: every reach starts on the same side.
+
+    At reset the wrapper takes the Householder reflection H (H = H^T = H^-1) that maps the first
+    axis onto the direction of the start's position error; each block of ``dim`` error entries
+    of the observation (position, velocity, ... errors) is seen as H e, and the policy's
+    action a is sent to the env as H a. In 1-D, H is the sign of the start's error: a reach
+    to the left is seen and commanded as one to the right. The point mass's dynamics, its
+    cost and its terminal term are unchanged under any reflection, so the env runs the same
+    episode, scores it the same way and ``info`` is the env's; only which coordinates the
+    learner sees changes. Where H rotates a command out of the env's box (``dim`` > 1 and a
+    command beyond 1 / sqrt(dim) of it) the env clips it, as it clips any command; the
+    observation space's bounds are widened to cover every reflection.
+
+    A generic learner need not then learn the two directions of a 1-D reach (or each
+    direction of a 2-D one) as separate problems. For the point mass's plain reaches and
+    their variants; the arm is not symmetric under reflections and is refused (ValueError).
+    """
+
+    def __init__(self, env: gym.Env):
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
+        config = getattr(env.unwrapped, "config", None)
+        if family_of(config) != "point":
+            raise ValueError(
+                f"env must be a point-mass environment of the suite, got {env.unwrapped!r}"
+            )
+        dim, blocks = config.dim, config.cost_order
+        space = env.observation_space
+        if not isinstance(space, spaces.Box) or space.shape != (blocks * dim + 2,):
+            raise ValueError(
+                f"env's observation must be the point mass's ({blocks} * {dim} + 2 entries), "
+                f"got {space!r}"
+            )
+        self._dim, self._blocks = dim, blocks
+        low, high = space.low.astype(np.float64), space.high.astype(np.float64)
+        for k in range(blocks):
+            rows = slice(k * dim, (k + 1) * dim)
+            bound = float(np.linalg.norm(np.maximum(np.abs(low[rows]), np.abs(high[rows]))))
+            low[rows], high[rows] = -bound, bound
+        self.observation_space = spaces.Box(
+            low.astype(space.dtype), high.astype(space.dtype), dtype=space.dtype
+        )
+        self._frame = np.eye(dim)
+
+    def _see(self, observation: np.ndarray) -> np.ndarray:
+        seen = np.array(observation, dtype=np.float64)
+        dim = self._dim
+        errors = seen[: self._blocks * dim].reshape(self._blocks, dim)
+        seen[: self._blocks * dim] = (errors @ self._frame).ravel()  # H symmetric: H e per block
+        return seen.astype(self.observation_space.dtype)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        observation, info = self.env.reset(seed=seed, options=options)
+        start = np.asarray(observation[: self._dim], dtype=np.float64)
+        norm = float(np.linalg.norm(start))
+        frame = np.eye(self._dim)
+        if norm > 0.0:
+            v = frame[0] - start / norm
+            vv = float(v @ v)
+            if vv > 1e-24:
+                frame = frame - 2.0 * np.outer(v, v) / vv
+        self._frame = frame
+        return self._see(observation), info
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64)
+        finite = np.all(np.isfinite(action))
+        # A non-finite action passes as it is so that the env raises on it.
+        command = self._frame @ action if finite and action.shape == (self._dim,) else action
+        observation, reward, terminated, truncated, info = self.env.step(command)
+        return self._see(observation), reward, terminated, truncated, info
 
 
 class GenericLearnerWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):

@@ -26,6 +26,7 @@ from envs.wrappers import (
     ActionFraction,
     ClipObservation,
     GenericLearnerWrapper,
+    ReachFrame,
     ScaleReward,
     TerminalPotential,
 )
@@ -336,6 +337,87 @@ def test_a_pickled_copy_continues_the_episode(env_id):
         np.testing.assert_array_equal(a[0], b[0])
         assert a[1:4] == b[1:4]
     assert_same_records(a[4]["metrics"], b[4]["metrics"])
+
+
+# ---- the reach's frame -------------------------------------------------------------------------
+
+POINT_TASKS = [env_id for env_id in TASKS if "Point" in env_id]
+
+
+def agent_episode(env, env_id: str, name: str, seed: int):
+    """The metrics and actions of agent ``name`` (built for the raw task) acting on ``env``."""
+    agent = agents.make(name, gym.make(env_id))
+    taken = []
+
+    def act(obs):
+        action, _ = agent.predict(obs, deterministic=True)
+        taken.append(action)
+        return action
+
+    _, observations, info = episode(env, act, seed)
+    return info["metrics"], np.array(taken), observations
+
+
+@pytest.mark.parametrize("env_id", POINT_TASKS)
+@pytest.mark.parametrize("name", ["feedback", "optimal"])
+def test_in_the_reach_frame_an_isotropic_law_runs_the_same_episode(env_id, name):
+    # The baselines' laws treat every axis alike, so H law(H s) = law(s): through the frame
+    # they command the same movement (exactly in 1-D, where H is a sign; to float32 rounding
+    # of the reflected observations otherwise).
+    for seed in (0, 5):
+        plain, _, _ = agent_episode(gym.make(env_id), env_id, name, seed)
+        framed, _, _ = agent_episode(ReachFrame(gym.make(env_id)), env_id, name, seed)
+        for key in ("jerk_ratio", "return", "peak_speed"):
+            if env_id == POINT_1D:
+                assert framed[key] == plain[key], key
+            else:
+                np.testing.assert_allclose(
+                    framed[key], plain[key], rtol=1e-6, atol=1e-7, err_msg=key
+                )
+        assert framed["success"] == plain["success"]
+
+
+@pytest.mark.parametrize("env_id", [POINT_1D, "MinJerk/PointReach3D-v0"])
+def test_every_reach_starts_on_the_first_axis_and_commands_are_reflected(env_id):
+    dim = gym.spec(env_id).kwargs.get("dim", 2)
+    for seed in range(8):
+        plain, framed = gym.make(env_id), ReachFrame(gym.make(env_id))
+        raw, _ = plain.reset(seed=seed)
+        seen, _ = framed.reset(seed=seed)
+        start = raw[:dim].astype(np.float64)
+        np.testing.assert_allclose(seen[:dim], np.eye(dim)[0] * np.linalg.norm(start), atol=1e-6)
+        frame = framed._frame
+        np.testing.assert_allclose(frame @ frame, np.eye(dim), atol=1e-12)  # a reflection
+        action = np.linspace(-0.3, 0.2, dim)
+        raw, *_ = plain.step(frame @ action)
+        seen, *_ = framed.step(action)
+        np.testing.assert_allclose(
+            seen[:-2], (raw[:-2].reshape(-1, dim) @ frame).ravel(), atol=1e-5
+        )
+        np.testing.assert_array_equal(seen[-2:], raw[-2:])  # the clock is not reflected
+    if dim == 1:  # in 1-D a reach to the left is one to the right: the sign of the start
+        signs = {float(np.sign(gym.make(env_id).reset(seed=s)[0][0])) for s in range(8)}
+        assert signs == {-1.0, 1.0}
+
+
+def test_reach_frame_passes_check_env_pickles_and_refuses_the_arm():
+    for env_id in (POINT_1D, "MinJerk/PointReach2D-TargetJump-v0"):
+        env = ReachFrame(gym.make(env_id))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            check_env(env, skip_render_check=True)
+        for _ in range(3):
+            assert env.observation_space.contains(env.reset(seed=1)[0])
+    env = ReachFrame(gym.make("MinJerk/PointReach2D-v0"))
+    env.reset(seed=3)
+    env.step(np.array([0.1, -0.2]))
+    copy = pickle.loads(pickle.dumps(env))
+    a, b = env.step(np.array([0.3, 0.1])), copy.step(np.array([0.3, 0.1]))
+    np.testing.assert_array_equal(a[0], b[0])
+    with pytest.raises(ValueError, match="point-mass environment of the suite"):
+        ReachFrame(gym.make(ARM))
+    with pytest.raises(ValueError, match="point mass's"):
+        ReachFrame(envs.memory.EventFeatures(gym.make("MinJerk/PointReach2D-TargetJump-v0")))
 
 
 # ---- arguments and imports ---------------------------------------------------------------------
