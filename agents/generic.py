@@ -19,7 +19,10 @@ An agent applies to a task only where such a folder is shipped (:func:`shipped_f
 as the zoo writes it (``<log folder>/sac/<Env-Id>_<n>/``). The agent acts deterministically on
 raw observations and applies the saved observation statistics itself when the run normalised
 observations, as the ``ppo`` agent does (:class:`agents.ppo.PPOAgent`, whose ``predict`` it
-shares). Model files are pickles: load them only from trusted sources.
+shares). A run trained with ``env_wrapper: envs.wrappers.ReachFrame`` is scored on the raw
+task too: the agent keeps each row's reach frame itself (fixed at the row's first step) and
+reflects the observations it is given and the commands it returns. Model files are pickles:
+load them only from trusted sources.
 """
 
 from __future__ import annotations
@@ -49,6 +52,8 @@ TRAINING_RECORD_FILE = "training.yml"
 MONITOR_CURVE_COLUMNS = ("steps", "episodes", "return_median", "return_mean", "wall_time")
 #: Bins of a monitor curve: 64 equal spans of the run's steps (1.6% each).
 MONITOR_CURVE_BINS = 64
+#: The one ``env_wrapper`` a scored run may name: the agent applies it itself.
+REACH_FRAME_WRAPPER = "envs.wrappers.ReachFrame"
 
 
 @dataclass(frozen=True)
@@ -175,10 +180,13 @@ def check_zoo_run(folder: str | os.PathLike, agent: str, env_id: str) -> tuple[Z
     hyperparams = read_zoo_yaml(run.config)
     wrappers = ("env_wrapper", "frame_stack")
     wrapped = {key: hyperparams[key] for key in wrappers if key in hyperparams}
+    if wrapped.get("env_wrapper") == REACH_FRAME_WRAPPER:
+        wrapped.pop("env_wrapper")
     if any(value not in (None, False) for value in wrapped.values()):
         raise ValueError(
             f"{run.config}: the run trained on a wrapped task ({wrapped}); the agents act on "
-            f"the registered task's own observations"
+            f"the registered task's own observations (or apply {REACH_FRAME_WRAPPER} "
+            "themselves)"
         )
     check_model_zip(run.model)
     if normalises_observations(hyperparams) and run.stats is None:
@@ -287,7 +295,7 @@ class GenericAgent(PPOAgent):
         folder = Path(model) if model is not None else shipped_folder(agent, env_id)
         if folder is None:
             raise FileNotFoundError(f"no shipped {agent} run for {env_id!r}")
-        run, _ = check_zoo_run(folder, agent, env_id)
+        run, hyperparams = check_zoo_run(folder, agent, env_id)
         import stable_baselines3
         import torch
 
@@ -300,7 +308,47 @@ class GenericAgent(PPOAgent):
         normalizer = _load_stats(run.stats, shape) if run.stats is not None else None
         loaded = cls(sb3, normalizer, env_id, {}, folder)
         loaded.name = agent
+        if hyperparams.get("env_wrapper") == REACH_FRAME_WRAPPER:
+            import gymnasium as gym
+
+            probe = gym.make(env_id)
+            config = probe.unwrapped.config
+            probe.close()
+            if getattr(config, "dim", None) is None:
+                raise ValueError(f"{run.config}: {REACH_FRAME_WRAPPER} needs a point-mass task")
+            loaded.frame_layout = (config.dim, config.cost_order)
         return loaded
+
+    #: (dim, blocks) of a run trained in the reach's frame (``ReachFrame``), else None.
+    frame_layout: tuple[int, int] | None = None
+    _frames: Any = None
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        """As :meth:`PPOAgent.predict`; a reach-frame run's observations and commands are
+        reflected by each row's frame, fixed at the row's first step (time to go 1)."""
+        if self.frame_layout is None:
+            return super().predict(observation, state, episode_start, deterministic)
+        import numpy as np
+
+        from envs.wrappers import reach_frame, reflect_errors
+
+        dim, blocks = self.frame_layout
+        observation = np.asarray(observation, dtype=np.float32)
+        single = observation.ndim == 1
+        rows = observation[None] if single else observation
+        clock = blocks * dim  # the time to go, then the control step, in fractions of D
+        starts = rows[:, clock] > 1.0 - 0.5 * rows[:, clock + 1]
+        if self._frames is None or len(self._frames) != len(rows):
+            self._frames = np.repeat(np.eye(dim)[None], len(rows), axis=0)
+            starts = np.ones(len(rows), dtype=bool)
+        for i in np.flatnonzero(starts):
+            self._frames[i] = reach_frame(rows[i, :dim])
+        seen = reflect_errors(rows, self._frames, dim, blocks).astype(np.float32)
+        action, state = super().predict(
+            seen[0] if single else seen, state, episode_start, deterministic
+        )
+        commands = np.einsum("bij,bj->bi", self._frames, np.atleast_2d(action))
+        return (commands[0] if single else commands).astype(np.float32), state
 
 
 def _check_spaces(loaded: GenericAgent, env: Any) -> None:

@@ -245,6 +245,29 @@ class ClipObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
         return np.clip(observation, space.low, space.high).astype(space.dtype)
 
 
+def reach_frame(start) -> np.ndarray:
+    """The Householder reflection H (symmetric, its own inverse) that maps the first axis onto
+    the direction of ``start`` (a position error, shape (dim,)); the identity for a zero one."""
+    start = np.asarray(start, dtype=np.float64)
+    frame = np.eye(len(start))
+    norm = float(np.linalg.norm(start))
+    if norm > 0.0:
+        v = frame[0] - start / norm
+        vv = float(v @ v)
+        if vv > 1e-24:
+            frame = frame - 2.0 * np.outer(v, v) / vv
+    return frame
+
+
+def reflect_errors(observations, frames, dim: int, blocks: int) -> np.ndarray:
+    """Point-mass observations (B, blocks * dim + 2) with each block of ``dim`` errors
+    reflected by its row's frame (B, dim, dim), float64; the clock entries as they are."""
+    seen = np.array(observations, dtype=np.float64)
+    errors = seen[:, : blocks * dim].reshape(len(seen), blocks, dim)
+    seen[:, : blocks * dim] = (errors @ frames).reshape(len(seen), -1)  # H symmetric: H e
+    return seen
+
+
 class ReachFrame(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """A point-mass task in the frame of its reach: every reach starts on the same side.
 
@@ -291,23 +314,12 @@ class ReachFrame(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._frame = np.eye(dim)
 
     def _see(self, observation: np.ndarray) -> np.ndarray:
-        seen = np.array(observation, dtype=np.float64)
-        dim = self._dim
-        errors = seen[: self._blocks * dim].reshape(self._blocks, dim)
-        seen[: self._blocks * dim] = (errors @ self._frame).ravel()  # H symmetric: H e per block
+        seen = reflect_errors(observation[None], self._frame[None], self._dim, self._blocks)[0]
         return seen.astype(self.observation_space.dtype)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         observation, info = self.env.reset(seed=seed, options=options)
-        start = np.asarray(observation[: self._dim], dtype=np.float64)
-        norm = float(np.linalg.norm(start))
-        frame = np.eye(self._dim)
-        if norm > 0.0:
-            v = frame[0] - start / norm
-            vv = float(v @ v)
-            if vv > 1e-24:
-                frame = frame - 2.0 * np.outer(v, v) / vv
-        self._frame = frame
+        self._frame = reach_frame(observation[: self._dim])
         return self._see(observation), info
 
     def step(self, action):

@@ -245,3 +245,39 @@ def test_shipping_a_zoo_run_writes_its_curve_from_its_monitor_files(tmp_path):
     lines = (target / "curve.csv").read_text().splitlines()
     header = "steps,episodes,return_median,return_mean,wall_time"
     assert lines == [header, "50,1,-5,-5,1", "100,1,-4,-4,2"]
+
+
+def test_a_reach_frame_run_is_scored_on_the_raw_task_as_through_the_wrapper(tmp_path):
+    """A run trained with ``env_wrapper: envs.wrappers.ReachFrame``: the agent keeps the frame
+    itself, so on the raw task it runs the episodes that the model's own ``predict`` runs
+    through the wrapper (exactly in 1-D, where the frame is a sign); ``frame_stack`` or any
+    other wrapper is still refused."""
+    import gymnasium as gym
+
+    from envs.wrappers import ReachFrame
+
+    env_id = "MinJerk/PointReach1D-v0"
+    run = tmp_path / "run"
+    shutil.copytree(shipped_folder("generic_ppo", env_id), run)
+    config = (run / "config.yml").read_text()
+    (run / "config.yml").write_text(config + "  - - env_wrapper\n    - envs.wrappers.ReachFrame\n")
+    agent = agents.make("generic_ppo", env_id, model=run)
+    assert agent.frame_layout == (1, 3)
+    framed = ReachFrame(gym.make(env_id))
+    for seed in (0, 1, 2, 3):
+        obs, _ = framed.reset(seed=seed)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = framed.step(
+                agent.model.predict(obs, deterministic=True)[0]
+            )
+            done = terminated or truncated
+        through_wrapper = info["metrics"]
+        scored = evaluate(agents.make("generic_ppo", env_id, model=run), env_id, 1, seed=seed)
+        assert scored.episodes[0]["return"] == through_wrapper["return"]
+        assert scored.episodes[0]["jerk_ratio"] == through_wrapper["jerk_ratio"]
+    (run / "config.yml").write_text(
+        config + "  - - env_wrapper\n    - envs.wrappers.ActionFraction\n"
+    )
+    with pytest.raises(ValueError, match="trained on a wrapped task"):
+        agents.make("generic_ppo", env_id, model=run)
