@@ -309,12 +309,11 @@ class GenericAgent(PPOAgent):
         loaded = cls(sb3, normalizer, env_id, {}, folder)
         loaded.name = agent
         if hyperparams.get("env_wrapper") == REACH_FRAME_WRAPPER:
-            import gymnasium as gym
+            from agents.registry import task_config
+            from envs.tasks import family_of
 
-            probe = gym.make(env_id)
-            config = probe.unwrapped.config
-            probe.close()
-            if getattr(config, "dim", None) is None:
+            config = task_config(env_id)
+            if family_of(config) != "point":
                 raise ValueError(f"{run.config}: {REACH_FRAME_WRAPPER} needs a point-mass task")
             loaded.frame_layout = (config.dim, config.cost_order)
         return loaded

@@ -192,11 +192,9 @@ class PPOAgent:
         self.memory_config = None
         self.memory_class = MEMORY_WRAPPERS.get(wrapper)
         if wrapper is not None:
-            import gymnasium as gym
+            from agents.registry import task_config
 
-            probe = gym.make(env_id, **dict(env_kwargs or {}))
-            self.memory_config = probe.unwrapped.config
-            probe.close()
+            self.memory_config = task_config(env_id, **dict(env_kwargs or {}))
         self.memory = None
         self.model = model
         self.normalizer = normalizer if getattr(normalizer, "norm_obs", False) else None

@@ -82,6 +82,21 @@ def action_sequences(env_id: str, steps: int = 60) -> dict[str, np.ndarray]:
     }
 
 
+def agent_episode(env, env_id: str, name: str, seed: int):
+    """The metrics, actions and observations of agent ``name`` (built for the raw task) acting
+    on ``env`` for one episode from ``reset(seed=seed)``."""
+    agent = agents.make(name, gym.make(env_id))
+    taken = []
+
+    def act(obs):
+        action, _ = agent.predict(obs, deterministic=True)
+        taken.append(action)
+        return action
+
+    _, observations, info = episode(env, act, seed)
+    return info["metrics"], np.array(taken), observations
+
+
 def assert_same_records(a, b):
     """Two ``info["metrics"]`` (or trajectories) dicts are equal, NaN equal to NaN."""
     assert dict(a).keys() == dict(b).keys()
@@ -116,17 +131,8 @@ def test_the_optimal_agent_acts_and_scores_the_same(env_id):
     for seed in (0, 1, 2):
         runs = []
         for env in (gym.make(env_id), GenericLearnerWrapper(gym.make(env_id), **kwargs)):
-            agent = agents.make("optimal", env)
-            taken = []
-
-            def act(obs, agent=agent, taken=taken):
-                action, _ = agent.predict(obs, deterministic=True)
-                taken.append(action)
-                return action
-
-            _, observations, info = episode(env, act, seed)
-            runs.append((np.array(taken), observations, info["metrics"]))
-        (plain_actions, plain_obs, plain), (actions, obs, metrics) = runs
+            runs.append(agent_episode(env, env_id, "optimal", seed))
+        (plain, plain_actions, plain_obs), (metrics, actions, obs) = runs
         np.testing.assert_array_equal(plain_actions, actions)
         np.testing.assert_array_equal(plain_obs, obs)  # clip_obs 20 clips none of them
         assert_same_records(plain, metrics)
@@ -342,20 +348,6 @@ def test_a_pickled_copy_continues_the_episode(env_id):
 # ---- the reach's frame -------------------------------------------------------------------------
 
 POINT_TASKS = [env_id for env_id in TASKS if "Point" in env_id]
-
-
-def agent_episode(env, env_id: str, name: str, seed: int):
-    """The metrics and actions of agent ``name`` (built for the raw task) acting on ``env``."""
-    agent = agents.make(name, gym.make(env_id))
-    taken = []
-
-    def act(obs):
-        action, _ = agent.predict(obs, deterministic=True)
-        taken.append(action)
-        return action
-
-    _, observations, info = episode(env, act, seed)
-    return info["metrics"], np.array(taken), observations
 
 
 @pytest.mark.parametrize("env_id", POINT_TASKS)
