@@ -309,10 +309,13 @@ class GenericAgent(PPOAgent):
         loaded = cls(sb3, normalizer, env_id, {}, folder)
         loaded.name = agent
         if hyperparams.get("env_wrapper") == REACH_FRAME_WRAPPER:
-            from agents.registry import task_config
+            import gymnasium as gym
+
             from envs.tasks import family_of
 
-            config = task_config(env_id)
+            probe = gym.make(env_id)  # agents.registry.task_config would close an import cycle
+            config = probe.unwrapped.config
+            probe.close()
             if family_of(config) != "point":
                 raise ValueError(f"{run.config}: {REACH_FRAME_WRAPPER} needs a point-mass task")
             loaded.frame_layout = (config.dim, config.cost_order)

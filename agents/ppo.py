@@ -192,9 +192,11 @@ class PPOAgent:
         self.memory_config = None
         self.memory_class = MEMORY_WRAPPERS.get(wrapper)
         if wrapper is not None:
-            from agents.registry import task_config
+            import gymnasium as gym
 
-            self.memory_config = task_config(env_id, **dict(env_kwargs or {}))
+            probe = gym.make(env_id, **dict(env_kwargs or {}))
+            self.memory_config = probe.unwrapped.config
+            probe.close()
         self.memory = None
         self.model = model
         self.normalizer = normalizer if getattr(normalizer, "norm_obs", False) else None
